@@ -333,6 +333,7 @@ def point_to_point(h: float, waypoints: Sequence[float], *, v_max: float, a_max:
             a0.append(s)
             a1.append(e)
 
+    rests = [(0.0, t_start, wp[0])]
     seg(t_start, 0.0, 0.0)
     directions = []
     for i in range(n_moves):
@@ -345,6 +346,7 @@ def point_to_point(h: float, waypoints: Sequence[float], *, v_max: float, a_max:
                 directions.append((t, t + durs[0], sgn * v_max))
             for d, ss, ee in zip(durs, s, e):
                 seg(d, sgn * ss, sgn * ee)
+        rests.append((t, t + dw[i], wp[i + 1]))
         seg(dw[i], 0.0, 0.0)
     br = np.asarray(breaks)
     a0 = np.asarray(a0)
@@ -363,6 +365,10 @@ def point_to_point(h: float, waypoints: Sequence[float], *, v_max: float, a_max:
     x = wp[0] + pos(tt)
     v = vel(tt)
     a = np.zeros_like(tt) if profile == "rectangular" else acc(tt)
+    # Rests are exact (no accumulated rounding of the integration).
+    for (r0, r1, w) in rests:
+        at = (tt >= r0 - 1e-12) & (tt <= r1 + 1e-12)
+        x[at], v[at], a[at] = w, 0.0, 0.0
     return _make(tt, x, v, a, h, f"point_to_point_{profile}", events)
 
 

@@ -1,0 +1,153 @@
+/*
+ * Template (included once per flavour, after hd_real.h): what every method's
+ * one-step kernel shares.
+ *
+ * Saturation: each kernel is written once, with a `sat` flag. With sat = 0
+ * it is the plain recursion (the fast path); the caller checks that the new
+ * state is finite and, only if not, redoes the step with sat = 1, where every
+ * intermediate that may overflow goes through HD_SAT and is clamped to
+ * +-HD_TMAX. With every intermediate finite, no inf - inf, 0 * inf or
+ * inf / inf can arise, so the saturated step cannot produce NaN.
+ */
+
+/* The result of one accepted step. */
+typedef struct HD_L(hd_next) {
+    HD_T z1, z2, eps; /* new state                                          */
+    int in1, in2;     /* projector methods: inside_1, inside_2 (else 0)     */
+} HD_L(hd_next);
+
+static inline HD_T HD_L(hd_clamp)(HD_T x)
+{
+    return x > HD_TMAX ? HD_TMAX : (x < -HD_TMAX ? -HD_TMAX : x);
+}
+
+#ifndef HD_SAT
+#define HD_SAT(x) (sat ? HD_L(hd_clamp)(x) : (x))
+#endif
+
+static inline HD_T HD_L(hd_sign)(HD_T x)
+{
+    return x > 0 ? HD_C(1.0) : (x < 0 ? HD_C(-1.0) : HD_C(0.0));
+}
+
+/*
+ * All the powers of one error from a single pow-class call (methods.md,
+ * Notation; the speed rule of the core):
+ *   a  = |x|^(1-alpha)                 (sqrt at alpha = 0.5, 1 at alpha = 1)
+ *   xa = |x|^alpha sign(x)      = x / a
+ *   xb = |x|^(2alpha-1) sign(x) = x / a^2   (exactly sign(x) at alpha = 0.5)
+ * with xa = xb = 0 at x = 0 (sign(0) = 0) and a = |0|^(1-alpha) (1 at
+ * alpha = 1, as pow(0, 0) = 1). For finite x all three are finite: a >= 1
+ * if |x| >= 1, else a >= |x|^(1/2) > 0.
+ */
+static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *a, HD_T *xa, HD_T *xb)
+{
+    HD_T ax = HD_FABS(x);
+    if (alpha == HD_C(1.0)) {
+        *a = HD_C(1.0);
+        *xa = x;
+        *xb = x;
+        return;
+    }
+    if (x == 0) {
+        *a = 0;
+        *xa = 0;
+        *xb = 0;
+        return;
+    }
+    if (alpha == HD_C(0.5)) {
+        *a = HD_SQRT(ax);
+        *xa = x / *a;
+        *xb = HD_L(hd_sign)(x);
+    } else {
+        *a = HD_POW(ax, HD_C(1.0) - alpha);
+        *xa = x / *a;
+        *xb = *xa / *a;
+    }
+}
+
+/* Positive root s of s^2 + p s - c = 0 (p >= 0, c > 0), written without the
+ * cancellation of (-p + sqrt(p^2 + 4c)) / 2: s = 2c / (p + sqrt(p^2 + 4c)).
+ * Used by the closed forms at alpha = 0.5 ([P] eq. 8-9; implicit Euler). */
+static inline HD_T HD_L(hd_quad_root)(HD_T p, HD_T c, int sat)
+{
+    HD_T disc = HD_SAT(HD_SAT(p * p) + HD_SAT(HD_C(4.0) * c));
+    return HD_SAT(HD_SAT(HD_C(2.0) * c) / HD_SAT(p + HD_SQRT(disc)));
+}
+
+/* Iteration bound of the root solve: the safeguarded Newton iteration below
+ * needs about 10 steps on the bracket of any finite data (log-bisection
+ * halves the exponent range of ~2100 binades in <= 12 steps, Newton from the
+ * left then converges monotonically and quadratically). */
+#define HD_ROOT_MAXIT 100
+
+/*
+ * The monotone scalar equation of the implicit schemes:
+ *     g(r) = r + c1 r^alpha + c2 r^(2alpha-1) - B = 0,  r in [0, B],
+ * B > 0, c1, c2 >= 0, alpha in (0.5, 1). g is increasing and concave on
+ * (0, B], g(0) = -B, g(B) >= 0: one root. Implicit Euler ([S] eq. 9, [M]
+ * eq. 19) has c1 = h k1, c2 = h^2 k2; SIDES ([P] eq. 4-7) has c2 = 0.
+ *
+ * Bracket: at the root some term is at least B/n (n = number of terms), so
+ * r* >= L = min(B/n, (B/(n c1))^(1/alpha), (B/(n c2))^(1/(2alpha-1))).
+ * Newton on a concave increasing function started left of the root stays
+ * left of it and increases monotonically; a step leaving (lo, hi) (overflow,
+ * NaN) is replaced by the geometric mean of the bracket. Stops when the
+ * Newton step or the bracket is below a few ulps, after HD_ROOT_MAXIT steps
+ * at most.
+ *
+ * Returns r; *tiny = 1 (and r = 0) when r* is below the smallest normal
+ * number, where r itself is not representable to relative precision: the
+ * callers then use the limit r -> 0 of the equation.
+ */
+static HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
+{
+    const HD_T tol = HD_C(4.0) * HD_TEPS;
+    const HD_T beta = HD_C(2.0) * alpha - HD_C(1.0);
+    const HD_T n = c2 > 0 ? HD_C(3.0) : HD_C(2.0);
+    HD_T lo, hi = B, r, t;
+    int it;
+
+    r = B / n;
+    if (c1 > 0) {
+        t = HD_POW(B / (n * c1), HD_C(1.0) / alpha);
+        if (t < r)
+            r = t;
+    }
+    if (c2 > 0) {
+        t = HD_POW(B / (n * c2), HD_C(1.0) / beta);
+        if (t < r)
+            r = t;
+    }
+    if (!(r >= HD_TMIN))
+        r = HD_TMIN;
+    lo = 0;
+    *tiny = 0;
+    for (it = 0; it < HD_ROOT_MAXIT; ++it) {
+        HD_T q = HD_POW(r, HD_C(1.0) - alpha); /* r^(1-alpha) > 0        */
+        HD_T ra = r / q;                         /* r^alpha                */
+        HD_T rb = ra / q;                        /* r^(2alpha-1)           */
+        HD_T g = (r - B) + c1 * ra + c2 * rb;
+        HD_T dg, rn;
+        if (g == 0)
+            return r;
+        if (g < 0) {
+            lo = r;
+        } else {
+            if (r == HD_TMIN && it == 0) { /* root below the normal range */
+                *tiny = 1;
+                return 0;
+            }
+            hi = r; /* also a NaN g (cannot happen with finite data) */
+        }
+        /* g'(r) = 1 + alpha c1 r^(alpha-1) + (2alpha-1) c2 r^(2alpha-2) */
+        dg = HD_C(1.0) + alpha * c1 * (ra / r) + beta * c2 * (rb / r);
+        rn = r - g / dg;
+        if (!(rn > lo && rn < hi))
+            rn = lo > 0 ? HD_SQRT(lo) * HD_SQRT(hi) : HD_C(0.5) * hi;
+        if (HD_FABS(rn - r) <= tol * rn || hi - lo <= tol * hi)
+            return rn;
+        r = rn;
+    }
+    return r;
+}

@@ -1,0 +1,452 @@
+// homodiff._core: thin nanobind binding of the C core (core/include/homodiff).
+//
+// No policy here (that is homodiff/differentiators.py): a "bank" holds one C
+// state per channel (hd_diff_f64 or hd_cascade_f64) and runs the C process /
+// process_dt / step / step_dt over C-contiguous float64 arrays shaped
+// (channels, samples), with the GIL released for blocks.
+//
+// Outputs use one layout for both kinds (methods.md, Cascade):
+//   out[0] = position (stage 0 z1), out[j] = stage j-1 z2 (j-th derivative),
+// so a single differentiator has 2 output rows and a K-stage cascade K + 1.
+//
+// Saved states are plain arrays (z1, z2, eps, gap, started, counters) shaped
+// (channels * stages,), channel-major; `load` rebuilds every C struct from a
+// fresh init and then sets the fields, and changes nothing if a value is bad.
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <tuple>
+#include <vector>
+
+extern "C" {
+#include "homodiff/homodiff.h"
+}
+
+namespace nb = nanobind;
+
+namespace {
+
+using CArr2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using CArr1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using OArr3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+using OArr2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using F64 = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using U8 = nb::ndarray<uint8_t, nb::c_contig, nb::device::cpu>;
+using U64 = nb::ndarray<uint64_t, nb::c_contig, nb::device::cpu>;
+using CF64 = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using CU8 = nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu>;
+using CU64 = nb::ndarray<const uint64_t, nb::c_contig, nb::device::cpu>;
+
+// One stage's parameters as passed from Python: method, lambda1, lambda2, mu,
+// alpha, theta (h is common to every stage of a bank).
+using StageSpec = std::tuple<int, double, double, double, double, double>;
+
+hd_params_f64 make_params(int method, double h, double l1, double l2, double mu,
+                          double alpha, double theta) {
+    hd_params_f64 p;
+    p.method = static_cast<hd_method>(method);
+    p.h = h;
+    p.lambda1 = l1;
+    p.lambda2 = l2;
+    p.mu = mu;
+    p.alpha = alpha;
+    p.theta = theta;
+    return p;
+}
+
+std::vector<hd_params_f64> make_stages(const std::vector<StageSpec> &specs, double h) {
+    std::vector<hd_params_f64> out;
+    out.reserve(specs.size());
+    for (const auto &s : specs)
+        out.push_back(make_params(std::get<0>(s), h, std::get<1>(s), std::get<2>(s),
+                                  std::get<3>(s), std::get<4>(s), std::get<5>(s)));
+    return out;
+}
+
+[[noreturn]] void fail_status(int status) {
+    throw nb::value_error(hd_strerror(static_cast<hd_status>(status)));
+}
+
+// ---- uniform access to the stages of the two state kinds ----
+
+inline unsigned n_stages(const hd_diff_f64 &) { return 1; }
+inline unsigned n_stages(const hd_cascade_f64 &c) { return c.n_stages; }
+inline hd_diff_f64 &stage(hd_diff_f64 &s, unsigned) { return s; }
+inline hd_diff_f64 &stage(hd_cascade_f64 &c, unsigned k) { return c.stage[k]; }
+inline const hd_diff_f64 &stage(const hd_diff_f64 &s, unsigned) { return s; }
+inline const hd_diff_f64 &stage(const hd_cascade_f64 &c, unsigned k) { return c.stage[k]; }
+
+inline void reset_one(hd_diff_f64 &s) { hd_diff_f64_reset(&s); }
+inline void reset_one(hd_cascade_f64 &c) { hd_cascade_f64_reset(&c); }
+
+// Block of n samples of one channel; out[j] points to n values (j = 0..K).
+inline void process_one(hd_diff_f64 &s, const double *y, double *const *out, size_t n) {
+    hd_diff_f64_process(&s, y, out[0], out[1], n);
+}
+inline void process_one(hd_cascade_f64 &c, const double *y, double *const *out, size_t n) {
+    hd_cascade_f64_process(&c, y, out, n);
+}
+inline void process_dt_one(hd_diff_f64 &s, const double *y, const double *h,
+                           double *const *out, size_t n) {
+    hd_diff_f64_process_dt(&s, y, h, out[0], out[1], n);
+}
+inline void process_dt_one(hd_cascade_f64 &c, const double *y, const double *h,
+                           double *const *out, size_t n) {
+    hd_cascade_f64_process_dt(&c, y, h, out, n);
+}
+// One sample; out: K + 1 values.
+inline void step_one(hd_diff_f64 &s, double y, double *out) {
+    hd_diff_f64_step(&s, y, &out[0], &out[1]);
+}
+inline void step_one(hd_cascade_f64 &c, double y, double *out) {
+    hd_cascade_f64_step(&c, y, out);
+}
+inline void step_dt_one(hd_diff_f64 &s, double y, double dt, double *out) {
+    hd_diff_f64_step_dt(&s, y, dt, &out[0], &out[1]);
+}
+inline void step_dt_one(hd_cascade_f64 &c, double y, double dt, double *out) {
+    hd_cascade_f64_step_dt(&c, y, dt, out);
+}
+
+template <class S>
+class Bank {
+public:
+    Bank(const S &proto, size_t channels) : proto_(proto), st_(channels, proto) {}
+
+    size_t channels() const { return st_.size(); }
+    unsigned stages() const { return n_stages(proto_); }
+    unsigned outputs() const { return n_stages(proto_) + 1; }
+
+    void reset() {
+        for (auto &s : st_) reset_one(s);
+    }
+
+    void process(CArr2 y, OArr3 out) {
+        const size_t C = check_block(y, out);
+        const size_t n = y.shape(1);
+        const unsigned K1 = outputs();
+        const double *yp = y.data();
+        double *op = out.data();
+        nb::gil_scoped_release release;
+        std::vector<double *> ptr(K1);
+        for (size_t c = 0; c < C; ++c) {
+            for (unsigned j = 0; j < K1; ++j) ptr[j] = op + (j * C + c) * n;
+            process_one(st_[c], yp + c * n, ptr.data(), n);
+        }
+    }
+
+    void process_dt(CArr2 y, CArr1 h, OArr3 out) {
+        const size_t C = check_block(y, out);
+        const size_t n = y.shape(1);
+        if (h.shape(0) != n)
+            throw nb::value_error("process_dt: h must have one period per sample");
+        const unsigned K1 = outputs();
+        const double *yp = y.data();
+        const double *hp = h.data();
+        double *op = out.data();
+        nb::gil_scoped_release release;
+        std::vector<double *> ptr(K1);
+        for (size_t c = 0; c < C; ++c) {
+            for (unsigned j = 0; j < K1; ++j) ptr[j] = op + (j * C + c) * n;
+            process_dt_one(st_[c], yp + c * n, hp, ptr.data(), n);
+        }
+    }
+
+    // One sample per channel: y (C,), out (K+1, C).
+    void step(CArr1 y, OArr2 out) {
+        const size_t C = check_sample(y, out);
+        double buf[HD_CASCADE_MAX_STAGES + 1];
+        const unsigned K1 = outputs();
+        for (size_t c = 0; c < C; ++c) {
+            step_one(st_[c], y.data()[c], buf);
+            for (unsigned j = 0; j < K1; ++j) out.data()[j * C + c] = buf[j];
+        }
+    }
+
+    void step_dt(CArr1 y, double dt, OArr2 out) {
+        const size_t C = check_sample(y, out);
+        double buf[HD_CASCADE_MAX_STAGES + 1];
+        const unsigned K1 = outputs();
+        for (size_t c = 0; c < C; ++c) {
+            step_dt_one(st_[c], y.data()[c], dt, buf);
+            for (unsigned j = 0; j < K1; ++j) out.data()[j * C + c] = buf[j];
+        }
+    }
+
+    // Scalar fast path of the streaming objects (one channel): K+1 floats.
+    nb::tuple step1(double y) {
+        if (st_.size() != 1) throw nb::value_error("step1: the bank must have one channel");
+        double buf[HD_CASCADE_MAX_STAGES + 1];
+        step_one(st_[0], y, buf);
+        return pack(buf);
+    }
+
+    nb::tuple step1_dt(double y, double dt) {
+        if (st_.size() != 1) throw nb::value_error("step1_dt: the bank must have one channel");
+        double buf[HD_CASCADE_MAX_STAGES + 1];
+        step_dt_one(st_[0], y, dt, buf);
+        return pack(buf);
+    }
+
+    // Saved state: arrays of C * K values, index c * K + k (channel-major).
+    void dump(F64 z1, F64 z2, F64 eps, F64 gap, U8 started, U64 steps, U64 inside_sd,
+              U64 inside_sd2, U64 rejected, U64 saturated) const {
+        const size_t m = st_.size() * stages();
+        check_size(z1.size(), m, "z1");
+        check_size(z2.size(), m, "z2");
+        check_size(eps.size(), m, "eps");
+        check_size(gap.size(), m, "gap");
+        check_size(started.size(), m, "started");
+        check_size(steps.size(), m, "steps");
+        check_size(inside_sd.size(), m, "inside_sd");
+        check_size(inside_sd2.size(), m, "inside_sd2");
+        check_size(rejected.size(), m, "rejected");
+        check_size(saturated.size(), m, "saturated");
+        const unsigned K = stages();
+        for (size_t c = 0; c < st_.size(); ++c) {
+            for (unsigned k = 0; k < K; ++k) {
+                const hd_diff_f64 &d = stage(st_[c], k);
+                const size_t i = c * K + k;
+                z1.data()[i] = d.z1;
+                z2.data()[i] = d.z2;
+                eps.data()[i] = d.eps;
+                gap.data()[i] = d.gap;
+                started.data()[i] = d.started ? 1 : 0;
+                steps.data()[i] = d.diag.steps;
+                inside_sd.data()[i] = d.diag.inside_sd;
+                inside_sd2.data()[i] = d.diag.inside_sd2;
+                rejected.data()[i] = d.diag.rejected;
+                saturated.data()[i] = d.diag.saturated;
+            }
+        }
+    }
+
+    // Rebuilds every struct from a fresh init (proto_) and sets the fields.
+    // Returns "" on success, else a message naming the bad field (nothing is
+    // changed then).
+    std::string load(CF64 z1, CF64 z2, CF64 eps, CF64 gap, CU8 started, CU64 steps,
+                     CU64 inside_sd, CU64 inside_sd2, CU64 rejected, CU64 saturated) {
+        const size_t m = st_.size() * stages();
+        check_size(z1.size(), m, "z1");
+        check_size(z2.size(), m, "z2");
+        check_size(eps.size(), m, "eps");
+        check_size(gap.size(), m, "gap");
+        check_size(started.size(), m, "started");
+        check_size(steps.size(), m, "steps");
+        check_size(inside_sd.size(), m, "inside_sd");
+        check_size(inside_sd2.size(), m, "inside_sd2");
+        check_size(rejected.size(), m, "rejected");
+        check_size(saturated.size(), m, "saturated");
+        const unsigned K = stages();
+        std::vector<S> next(st_.size(), proto_);
+        for (size_t c = 0; c < next.size(); ++c) {
+            for (unsigned k = 0; k < K; ++k) {
+                hd_diff_f64 &d = stage(next[c], k);
+                const size_t i = c * K + k;
+                const bool on = started.data()[i] != 0;
+                const double g = gap.data()[i];
+                if (!std::isfinite(g) || g < 0.0)
+                    return "gap must be finite and >= 0 (channel-stage index " +
+                           std::to_string(i) + ")";
+                if (on) {
+                    const double v[3] = {z1.data()[i], z2.data()[i], eps.data()[i]};
+                    const char *names[3] = {"z1", "z2", "eps"};
+                    for (int q = 0; q < 3; ++q)
+                        if (!std::isfinite(v[q]))
+                            return std::string(names[q]) +
+                                   " must be finite in a started state (channel-stage index " +
+                                   std::to_string(i) + ")";
+                }
+                d.z1 = z1.data()[i];
+                d.z2 = z2.data()[i];
+                d.eps = eps.data()[i];
+                d.gap = g;
+                d.started = on ? 1 : 0;
+                d.diag.steps = steps.data()[i];
+                d.diag.inside_sd = inside_sd.data()[i];
+                d.diag.inside_sd2 = inside_sd2.data()[i];
+                d.diag.rejected = rejected.data()[i];
+                d.diag.saturated = saturated.data()[i];
+            }
+        }
+        st_.swap(next);
+        return std::string();
+    }
+
+private:
+    static void check_size(size_t got, size_t want, const char *name) {
+        if (got != want)
+            throw nb::value_error((std::string("state field ") + name + " has " +
+                                   std::to_string(got) + " values, expected " +
+                                   std::to_string(want))
+                                      .c_str());
+    }
+
+    size_t check_block(const CArr2 &y, const OArr3 &out) const {
+        const size_t C = st_.size();
+        if (y.shape(0) != C)
+            throw nb::value_error("process: y has a wrong number of channels");
+        if (out.shape(0) != outputs() || out.shape(1) != C || out.shape(2) != y.shape(1))
+            throw nb::value_error("process: out must be shaped (outputs, channels, samples)");
+        return C;
+    }
+
+    size_t check_sample(const CArr1 &y, const OArr2 &out) const {
+        const size_t C = st_.size();
+        if (y.shape(0) != C) throw nb::value_error("step: y has a wrong number of channels");
+        if (out.shape(0) != outputs() || out.shape(1) != C)
+            throw nb::value_error("step: out must be shaped (outputs, channels)");
+        return C;
+    }
+
+    nb::tuple pack(const double *buf) const {
+        const unsigned K1 = outputs();
+        nb::list l;
+        for (unsigned j = 0; j < K1; ++j) l.append(nb::float_(buf[j]));
+        return nb::tuple(l);
+    }
+
+    S proto_;            // a fresh, validated init state
+    std::vector<S> st_;  // one per channel
+};
+
+using DiffBank = Bank<hd_diff_f64>;
+using CascadeBank = Bank<hd_cascade_f64>;
+
+DiffBank *new_diff_bank(int method, double h, double l1, double l2, double mu, double alpha,
+                        double theta, size_t channels) {
+    hd_params_f64 p = make_params(method, h, l1, l2, mu, alpha, theta);
+    hd_diff_f64 proto;
+    const hd_status s = hd_diff_f64_init(&proto, &p);
+    if (s != HD_OK) fail_status(s);
+    return new DiffBank(proto, channels);
+}
+
+CascadeBank *new_cascade_bank(const std::vector<StageSpec> &specs, double h, size_t channels) {
+    std::vector<hd_params_f64> p = make_stages(specs, h);
+    hd_cascade_f64 proto;
+    const hd_status s = hd_cascade_f64_init(&proto, p.data(), static_cast<unsigned>(p.size()));
+    if (s != HD_OK) fail_status(s);
+    return new CascadeBank(proto, channels);
+}
+
+template <class B>
+void bind_bank(nb::module_ &m, const char *name, const char *doc) {
+    nb::class_<B>(m, name, doc)
+        .def_prop_ro("channels", &B::channels)
+        .def_prop_ro("stages", &B::stages)
+        .def_prop_ro("outputs", &B::outputs)
+        .def("reset", &B::reset, "Every channel back to its fresh init state.")
+        .def("process", &B::process, nb::arg("y"), nb::arg("out").noconvert(),
+             "y (C, n) -> out (K+1, C, n); GIL released.")
+        .def("process_dt", &B::process_dt, nb::arg("y"), nb::arg("h"),
+             nb::arg("out").noconvert(),
+             "y (C, n), per-sample periods h (n,) -> out (K+1, C, n); GIL released.")
+        .def("step", &B::step, nb::arg("y"), nb::arg("out").noconvert(),
+             "One sample per channel: y (C,) -> out (K+1, C).")
+        .def("step_dt", &B::step_dt, nb::arg("y"), nb::arg("dt"), nb::arg("out").noconvert(),
+             "One sample per channel with period dt: y (C,) -> out (K+1, C).")
+        .def("step1", &B::step1, nb::arg("y"), "One channel, one sample -> K+1 floats.")
+        .def("step1_dt", &B::step1_dt, nb::arg("y"), nb::arg("dt"),
+             "One channel, one sample with period dt -> K+1 floats.")
+        .def("dump", &B::dump, nb::arg("z1").noconvert(), nb::arg("z2").noconvert(),
+             nb::arg("eps").noconvert(), nb::arg("gap").noconvert(),
+             nb::arg("started").noconvert(), nb::arg("steps").noconvert(),
+             nb::arg("inside_sd").noconvert(), nb::arg("inside_sd2").noconvert(),
+             nb::arg("rejected").noconvert(), nb::arg("saturated").noconvert(),
+             "Copies the C states into arrays of channels*stages values.")
+        .def("load", &B::load, nb::arg("z1"), nb::arg("z2"), nb::arg("eps"), nb::arg("gap"),
+             nb::arg("started"), nb::arg("steps"), nb::arg("inside_sd"),
+             nb::arg("inside_sd2"), nb::arg("rejected"), nb::arg("saturated"),
+             "Rebuilds the C states from arrays; returns '' or an error message "
+             "(then nothing changed).");
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+    m.doc() = "Thin binding of the homodiff C core (see homodiff.differentiators).";
+
+    m.attr("VERSION") = nb::make_tuple(HOMODIFF_VERSION_MAJOR, HOMODIFF_VERSION_MINOR,
+                                       HOMODIFF_VERSION_PATCH);
+    m.attr("METHOD_COUNT") = HD_METHOD_COUNT;
+    m.attr("CASCADE_MAX_STAGES") = HD_CASCADE_MAX_STAGES;
+
+    nb::dict status;
+    status["OK"] = static_cast<int>(HD_OK);
+    status["REJECTED_SAMPLE"] = static_cast<int>(HD_REJECTED_SAMPLE);
+    status["REJECTED_PERIOD"] = static_cast<int>(HD_REJECTED_PERIOD);
+    status["ERR_NULL"] = static_cast<int>(HD_ERR_NULL);
+    status["ERR_METHOD"] = static_cast<int>(HD_ERR_METHOD);
+    status["ERR_H"] = static_cast<int>(HD_ERR_H);
+    status["ERR_LAMBDA1"] = static_cast<int>(HD_ERR_LAMBDA1);
+    status["ERR_LAMBDA2"] = static_cast<int>(HD_ERR_LAMBDA2);
+    status["ERR_MU"] = static_cast<int>(HD_ERR_MU);
+    status["ERR_ALPHA"] = static_cast<int>(HD_ERR_ALPHA);
+    status["ERR_THETA"] = static_cast<int>(HD_ERR_THETA);
+    status["ERR_STAGES"] = static_cast<int>(HD_ERR_STAGES);
+    status["ERR_STATE"] = static_cast<int>(HD_ERR_STATE);
+    m.attr("STATUS") = status;
+
+    m.def("strerror", [](int s) { return std::string(hd_strerror(static_cast<hd_status>(s))); },
+          nb::arg("status"), "hd_strerror: description of a status code.");
+    m.def("method_name",
+          [](int method) -> nb::object {
+              const char *s = hd_method_name(static_cast<hd_method>(method));
+              if (!s) return nb::none();
+              return nb::str(s);
+          },
+          nb::arg("method"), "hd_method_name; None for an unknown value.");
+    m.def("method_from_name",
+          [](const std::string &name) -> int {
+              hd_method meth;
+              const hd_status s = hd_method_from_name(name.c_str(), &meth);
+              return s == HD_OK ? static_cast<int>(meth) : static_cast<int>(s);
+          },
+          nb::arg("name"), "hd_method_from_name: the method value, or ERR_METHOD (< 0).");
+    m.def("uses_gains",
+          [](int method) { return hd_method_uses_gains(static_cast<hd_method>(method)) != 0; },
+          nb::arg("method"));
+    m.def("uses_theta",
+          [](int method) { return hd_method_uses_theta(static_cast<hd_method>(method)) != 0; },
+          nb::arg("method"));
+    m.def("has_projector",
+          [](int method) { return hd_method_has_projector(static_cast<hd_method>(method)) != 0; },
+          nb::arg("method"));
+
+    m.def("diff_check",
+          [](int method, double h, double l1, double l2, double mu, double alpha,
+             double theta) {
+              hd_params_f64 p = make_params(method, h, l1, l2, mu, alpha, theta);
+              hd_diff_f64 tmp;
+              return static_cast<int>(hd_diff_f64_init(&tmp, &p));
+          },
+          nb::arg("method"), nb::arg("h"), nb::arg("lambda1"), nb::arg("lambda2"),
+          nb::arg("mu"), nb::arg("alpha"), nb::arg("theta"),
+          "Status of hd_diff_f64_init for these parameters (the C ranges are the truth).");
+    m.def("cascade_check",
+          [](const std::vector<StageSpec> &specs, double h) {
+              std::vector<hd_params_f64> p = make_stages(specs, h);
+              p.push_back(make_params(0, h, 1.0, 1.0, 1.0, 1.0, 0.0));  // never read: keeps
+              hd_cascade_f64 tmp;                                   // data() non-NULL
+              return static_cast<int>(
+                  hd_cascade_f64_init(&tmp, p.data(), static_cast<unsigned>(specs.size())));
+          },
+          nb::arg("stages"), nb::arg("h"),
+          "Status of hd_cascade_f64_init; stages: (method, lambda1, lambda2, mu, alpha, theta).");
+
+    bind_bank<DiffBank>(m, "DiffBank", "One hd_diff_f64 state per channel.");
+    m.def("new_diff_bank", &new_diff_bank, nb::arg("method"), nb::arg("h"), nb::arg("lambda1"),
+          nb::arg("lambda2"), nb::arg("mu"), nb::arg("alpha"), nb::arg("theta"),
+          nb::arg("channels"), nb::rv_policy::take_ownership);
+    bind_bank<CascadeBank>(m, "CascadeBank", "One hd_cascade_f64 state per channel.");
+    m.def("new_cascade_bank", &new_cascade_bank, nb::arg("stages"), nb::arg("h"),
+          nb::arg("channels"), nb::rv_policy::take_ownership);
+}

@@ -1,0 +1,1160 @@
+"""Discretized homogeneous differentiators: batch and streaming API.
+
+Every recursion runs in the C core (``core/``, through the binding
+``homodiff._core``); this module is the policy around it: axes and dtypes,
+parameter validation (the C core's ``init`` decides what is valid, this module
+words the message), timestamps, saved states and diagnostics.
+
+The continuous differentiator that every method discretizes is ([S] eq. 7)::
+
+    z1' = z2 + k1 |e|^alpha sign(e),   z2' = k2 |e|^(2 alpha - 1) sign(e),
+    e = y - z1,   k1 = lambda1 * mu,   k2 = lambda2 * mu**2.
+
+Seeds: [S] slides (SIHD-1/SIHD-2 on the CRAFT robot), [M] Mechanics &
+Industry 2024 (SIHD-2 cascaded on CRAFT), [P] pneumatic actuator paper (E2D,
+SIDES, SIDL, SIDP, SIDMP). Every step is written out in ``methods.md``.
+
+Conventions shared by every entry point:
+
+* one step consumes the newest sample ``y_k`` and returns the estimate
+  available at ``t_k``; the first accepted sample sets ``z1 = y_0``,
+  ``z2 = 0`` (default start);
+* a NaN or infinite sample is *rejected* (counted in the diagnostics): the
+  estimate is left untouched and the output is its prediction
+  ``z1 + gap * z2, z2`` (NaN before the first accepted sample);
+* computations are in float64 whatever the input dtype (float32 and integer
+  inputs are converted; outputs are float64).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.lib.array_utils import normalize_axis_index
+
+from . import _core
+
+__all__ = [
+    "METHODS",
+    "StageParams",
+    "State",
+    "Diagnostics",
+    "DiffResult",
+    "Estimate",
+    "CascadeEstimate",
+    "differentiate",
+    "cascade",
+    "method_info",
+    "BD",
+    "E2D",
+    "Implicit",
+    "SIDES",
+    "SIDL",
+    "SIDP",
+    "SIDMP",
+    "SIHD1",
+    "SIHD2",
+    "Cascade",
+]
+
+_STATUS = dict(_core.STATUS)
+
+#: Method names accepted by ``method=`` (the C core's ``hd_method_name``).
+METHODS: tuple[str, ...] = tuple(_core.method_name(i) for i in range(_core.METHOD_COUNT))
+_METHOD_ID = {name: i for i, name in enumerate(METHODS)}
+
+#: Longest cascade the core supports (velocity, acceleration, jerk, snap).
+MAX_STAGES: int = int(_core.CASCADE_MAX_STAGES)
+
+# The C init codes name the first bad parameter (checked in the order method,
+# h, lambda1, lambda2, mu, alpha, theta); the ranges are those of homodiff.h.
+_PARAM_ERRORS = {
+    _STATUS["ERR_H"]: ("h", "(0, inf)"),
+    _STATUS["ERR_LAMBDA1"]: ("lambda1", "(0, inf)"),
+    _STATUS["ERR_LAMBDA2"]: ("lambda2", "(0, inf)"),
+    _STATUS["ERR_MU"]: ("mu", "(0, inf)"),
+    _STATUS["ERR_ALPHA"]: ("alpha", "[0.5, 1]"),
+    _STATUS["ERR_THETA"]: ("theta", "[0, 1)"),
+}
+
+_STAGE_KEYS = ("method", "lambda1", "lambda2", "alpha", "mu", "theta")
+_KIND_DIFF = "differentiator"
+_KIND_CASCADE = "cascade"
+
+
+# --------------------------------------------------------------------------
+# parameters
+
+
+@dataclass(frozen=True)
+class StageParams:
+    """Validated parameters of one second-order differentiator.
+
+    Parameters a method does not read are ``None`` (``bd`` reads none of the
+    gains; only ``sidp``, ``sidmp``, ``sihd1`` and ``sihd2`` read ``theta``).
+    The sampling period is not part of it: it belongs to the call (``h`` or
+    ``t``) and to the :class:`State`.
+    """
+
+    method: str
+    lambda1: float | None = None
+    lambda2: float | None = None
+    alpha: float | None = None
+    mu: float | None = None
+    theta: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters the method reads, as a dict (``method`` included)."""
+        return {k: getattr(self, k) for k in _STAGE_KEYS if getattr(self, k) is not None}
+
+    def _c_args(self) -> tuple[int, float, float, float, float, float]:
+        # unused parameters are not read (nor validated) by the C core
+        def v(x: float | None) -> float:
+            return 0.0 if x is None else x
+
+        return (_METHOD_ID[self.method], v(self.lambda1), v(self.lambda2), v(self.mu),
+                v(self.alpha), v(self.theta))
+
+
+def method_info(method: str) -> dict[str, Any]:
+    """What a method reads and reports, from the C core.
+
+    Parameters
+    ----------
+    method : str
+        One of :data:`METHODS`.
+
+    Returns
+    -------
+    dict
+        ``uses_gains`` (lambda1, lambda2, alpha, mu), ``uses_theta``,
+        ``has_projector`` (diagnostics inside SD and SD' are meaningful).
+
+    Examples
+    --------
+    >>> method_info("sihd2")
+    {'method': 'sihd2', 'uses_gains': True, 'uses_theta': True, 'has_projector': True}
+    >>> method_info("bd")["uses_gains"]
+    False
+    """
+    name = _method_name(method)
+    i = _METHOD_ID[name]
+    return {
+        "method": name,
+        "uses_gains": bool(_core.uses_gains(i)),
+        "uses_theta": bool(_core.uses_theta(i)),
+        "has_projector": bool(_core.has_projector(i)),
+    }
+
+
+def _method_name(method: Any, where: str = "") -> str:
+    if not isinstance(method, str):
+        raise TypeError(f"{where}method must be a string, one of {', '.join(METHODS)}; "
+                        f"got {method!r}")
+    name = method.strip().lower()
+    if name not in _METHOD_ID:
+        raise ValueError(f"{where}method must be one of {', '.join(METHODS)}; got {method!r}")
+    return name
+
+
+def _real(name: str, value: Any, where: str = "") -> float:
+    """A real number parameter as a Python float (TypeError otherwise)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.ndarray)):
+        raise TypeError(f"{where}{name} must be a real number, got {value!r}")
+    if isinstance(value, np.ndarray):
+        if value.ndim != 0 or not np.issubdtype(value.dtype, np.number) \
+                or np.issubdtype(value.dtype, np.complexfloating):
+            raise TypeError(f"{where}{name} must be a real number, got an array shaped "
+                            f"{value.shape} of {value.dtype}")
+        value = value[()]
+    return float(value)
+
+
+def _raise_status(status: int, values: dict[str, Any], where: str = "") -> None:
+    if status >= 0:
+        return
+    if status in _PARAM_ERRORS:
+        name, rng = _PARAM_ERRORS[status]
+        raise ValueError(f"{where}{name} must be in {rng}, got {values.get(name)!r}")
+    if status == _STATUS["ERR_STAGES"]:
+        raise ValueError(f"stages must be 1 to {MAX_STAGES} stages sharing one h")
+    raise ValueError(f"{where}invalid parameters: {_core.strerror(status)}")
+
+
+def _make_stage(method: Any, lambda1: Any, lambda2: Any, alpha: Any, mu: Any, theta: Any,
+                h: float, where: str = "", caller: str = "differentiate") -> StageParams:
+    """Validates one stage's parameters (types here, ranges by the C init)."""
+    name = _method_name(method, where)
+    info = method_info(name)
+    kw: dict[str, Any] = {"method": name}
+    if info["uses_gains"]:
+        for key, val in (("lambda1", lambda1), ("lambda2", lambda2), ("alpha", alpha)):
+            if val is None:
+                raise TypeError(f"{caller}() missing required keyword argument {where}'{key}' "
+                                f"for method '{name}'")
+            kw[key] = _real(key, val, where)
+        kw["mu"] = _real("mu", 1.0 if mu is None else mu, where)
+    if info["uses_theta"]:
+        kw["theta"] = _real("theta", 0.0 if theta is None else theta, where)
+    stage = StageParams(**kw)
+    status = _core.diff_check(*_with_h(stage._c_args(), h))
+    _raise_status(status, {"h": h, **kw}, where)
+    return stage
+
+
+def _with_h(args: tuple, h: float) -> tuple:
+    method, l1, l2, mu, alpha, theta = args
+    return (method, h, l1, l2, mu, alpha, theta)
+
+
+def _check_h(h: Any) -> float:
+    hv = _real("h", h)
+    if not (math.isfinite(hv) and hv > 0.0):
+        raise ValueError(f"h must be in (0, inf), got {h!r}")
+    return hv
+
+
+def _stages_from_dicts(stages: Any, h: float, caller: str) -> tuple[StageParams, ...]:
+    if isinstance(stages, dict) or not isinstance(stages, (list, tuple)):
+        raise TypeError(f"stages must be a list of 1 to {MAX_STAGES} dicts, got {stages!r}")
+    if not 1 <= len(stages) <= MAX_STAGES:
+        raise ValueError(f"stages must have 1 to {MAX_STAGES} stages, got {len(stages)}")
+    out = []
+    for i, st in enumerate(stages):
+        where = f"stages[{i}]: "
+        if isinstance(st, StageParams):
+            st = st.as_dict()
+        if not isinstance(st, dict):
+            raise TypeError(f"{where}each stage must be a dict, got {st!r}")
+        unknown = sorted(set(st) - set(_STAGE_KEYS))
+        if unknown:
+            raise ValueError(f"{where}unknown key(s) {unknown}; allowed: {list(_STAGE_KEYS)} "
+                             "(h is common to all stages and given to the call)")
+        out.append(_make_stage(st.get("method", "sihd2"), st.get("lambda1"), st.get("lambda2"),
+                               st.get("alpha"), st.get("mu"), st.get("theta"), h, where,
+                               caller))
+    status = _core.cascade_check([s._c_args() for s in out], h)
+    _raise_status(status, {"h": h})
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------
+# state
+
+
+_FLOAT_FIELDS = ("z1", "z2", "eps", "gap")
+_COUNT_FIELDS = ("steps", "inside_sd", "inside_sd2", "rejected", "saturated")
+_ARRAY_FIELDS = _FLOAT_FIELDS + ("started",) + _COUNT_FIELDS
+
+
+@dataclass(frozen=True, eq=False)
+class State:
+    """Saved state of a differentiator or a cascade, for every channel.
+
+    Returned by :func:`differentiate` / :func:`cascade` (``result.state``) and
+    by the streaming objects (``obj.state``); pass it back as ``state=`` to go
+    on where it stopped: processing in chunks with the returned state equals
+    one pass, bitwise (with timestamps too: the state remembers the last one).
+    A batch state can be given to a streaming object and back.
+
+    Arrays are shaped like the channels (``channel_shape``) for a single
+    differentiator and ``(n_stages, *channel_shape)`` for a cascade. They are
+    read-only; a state pickles.
+
+    Attributes
+    ----------
+    kind : {'differentiator', 'cascade'}
+    stages : tuple of StageParams
+        One per stage (one for a differentiator).
+    h : float
+        Nominal sampling period (with timestamps: the first call's median
+        period); used for the first period of a timestamped call that follows
+        a call without timestamps.
+    channel_shape : tuple of int
+        ``()`` for one signal.
+    z1, z2 : ndarray of float64
+        Position and velocity estimates of each stage.
+    eps : ndarray of float64
+        SIDL posterior error of the previous step (0 for other methods).
+    gap : ndarray of float64
+        Time of rejected samples since the last accepted one.
+    started : ndarray of bool
+        False until the first accepted sample.
+    steps, inside_sd, inside_sd2, rejected, saturated : ndarray of uint64
+        Counters (see :class:`Diagnostics`).
+    t_last : float
+        Last timestamp processed by a timestamped call, NaN otherwise.
+    """
+
+    kind: str
+    stages: tuple[StageParams, ...]
+    h: float
+    channel_shape: tuple[int, ...]
+    z1: np.ndarray
+    z2: np.ndarray
+    eps: np.ndarray
+    gap: np.ndarray
+    started: np.ndarray
+    steps: np.ndarray
+    inside_sd: np.ndarray
+    inside_sd2: np.ndarray
+    rejected: np.ndarray
+    saturated: np.ndarray
+    t_last: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.kind not in (_KIND_DIFF, _KIND_CASCADE):
+            raise ValueError(f"kind must be '{_KIND_DIFF}' or '{_KIND_CASCADE}', "
+                             f"got {self.kind!r}")
+        stages = tuple(self.stages)
+        if not stages or not all(isinstance(s, StageParams) for s in stages):
+            raise TypeError("stages must be a non-empty tuple of StageParams")
+        if self.kind == _KIND_DIFF and len(stages) != 1:
+            raise ValueError("a differentiator state has exactly one stage")
+        chan = tuple(int(c) for c in self.channel_shape)
+        object.__setattr__(self, "stages", stages)
+        object.__setattr__(self, "channel_shape", chan)
+        object.__setattr__(self, "h", _check_h(self.h))
+        object.__setattr__(self, "t_last", float(self.t_last))
+        shape = self.array_shape
+        for name in _ARRAY_FIELDS:
+            dtype = (np.float64 if name in _FLOAT_FIELDS
+                     else np.bool_ if name == "started" else np.uint64)
+            arr = np.array(getattr(self, name), dtype=dtype, copy=True)
+            if arr.shape != shape:
+                raise ValueError(f"state field {name} must be shaped {shape}, got {arr.shape}")
+            arr.flags.writeable = False
+            object.__setattr__(self, name, arr)
+
+    def __setstate__(self, d: dict) -> None:  # unpickling: arrays read-only again
+        for name, val in d.items():
+            if isinstance(val, np.ndarray):
+                val.flags.writeable = False
+            object.__setattr__(self, name, val)
+
+    @property
+    def array_shape(self) -> tuple[int, ...]:
+        """Shape of every field array."""
+        if self.kind == _KIND_DIFF:
+            return self.channel_shape
+        return (len(self.stages),) + self.channel_shape
+
+    @property
+    def method(self) -> str | tuple[str, ...]:
+        """Method name (a tuple of names for a cascade)."""
+        if self.kind == _KIND_DIFF:
+            return self.stages[0].method
+        return tuple(s.method for s in self.stages)
+
+    def __eq__(self, other: object) -> bool:
+        """Bitwise equality of every field (NaN equals NaN)."""
+        if not isinstance(other, State):
+            return NotImplemented
+        if (self.kind, self.stages, self.channel_shape) != (other.kind, other.stages,
+                                                            other.channel_shape):
+            return False
+        if np.float64(self.h).tobytes() != np.float64(other.h).tobytes():
+            return False
+        if np.float64(self.t_last).tobytes() != np.float64(other.t_last).tobytes():
+            return False
+        return all(getattr(self, n).tobytes() == getattr(other, n).tobytes()
+                   for n in _ARRAY_FIELDS)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return (f"State(kind={self.kind!r}, method={self.method!r}, h={self.h!r}, "
+                f"channel_shape={self.channel_shape}, started={int(self.started.sum())}/"
+                f"{self.started.size}, t_last={self.t_last!r})")
+
+    @property
+    def diagnostics(self) -> "Diagnostics":
+        """The counters of this state as :class:`Diagnostics`."""
+        return Diagnostics._from_state(self)
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Counters of a run, per channel (and per stage for a cascade).
+
+    Counted since the state's start, so chunks carried over with ``state=``
+    give the same diagnostics as one pass.
+
+    Attributes
+    ----------
+    share_sd : ndarray of float64
+        Share of steps with the error inside the sliding domain SD
+        (``inside_1``: ``(1 - theta) |e|^(1 - alpha) < lambda1 mu h``, methods.md,
+        [S] eq. 11). NaN for methods without a projector or without steps.
+        For SIHD-1/SIHD-2, 0 means the velocity never moved: the lock-up of
+        methods.md (``|y' - z2|`` too large for the gains); retune (larger
+        ``lambda1`` or ``mu``, smaller ``theta``).
+    share_sd2 : ndarray of float64
+        Share of steps inside SD and SD' (both projectors unsaturated).
+    steps : ndarray of uint64
+        Accepted samples.
+    rejected : ndarray of uint64
+        Rejected samples (NaN or infinite).
+    saturated : ndarray of uint64
+        Steps where a value overflowed and was clamped to the largest finite
+        number (e.g. a diverging explicit Euler); should be 0.
+    inside_sd, inside_sd2 : ndarray of uint64
+        The raw counts behind the shares.
+    """
+
+    share_sd: np.ndarray
+    share_sd2: np.ndarray
+    steps: np.ndarray
+    rejected: np.ndarray
+    saturated: np.ndarray
+    inside_sd: np.ndarray
+    inside_sd2: np.ndarray
+
+    @classmethod
+    def _from_state(cls, st: State) -> "Diagnostics":
+        steps = st.steps.astype(np.float64)
+        proj = np.array([method_info(s.method)["has_projector"] for s in st.stages])
+        if st.kind == _KIND_DIFF:
+            proj_b = np.broadcast_to(proj[0], st.array_shape)
+        else:
+            proj_b = np.broadcast_to(proj.reshape((-1,) + (1,) * len(st.channel_shape)),
+                                     st.array_shape)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share1 = np.where(proj_b & (steps > 0), st.inside_sd / steps, np.nan)
+            share2 = np.where(proj_b & (steps > 0), st.inside_sd2 / steps, np.nan)
+
+        def out(a: np.ndarray) -> np.ndarray:
+            a = np.array(a)
+            a.flags.writeable = False
+            return a
+
+        return cls(share_sd=out(share1), share_sd2=out(share2), steps=out(st.steps),
+                   rejected=out(st.rejected), saturated=out(st.saturated),
+                   inside_sd=out(st.inside_sd), inside_sd2=out(st.inside_sd2))
+
+
+# --------------------------------------------------------------------------
+# the C banks (one C state per channel)
+
+
+def _new_bank(kind: str, stages: tuple[StageParams, ...], h: float, channels: int):
+    if kind == _KIND_DIFF:
+        return _core.new_diff_bank(*_with_h(stages[0]._c_args(), h), channels)
+    return _core.new_cascade_bank([s._c_args() for s in stages], h, channels)
+
+
+def _to_flat(arr: np.ndarray, kind: str, channels: int, n_stages: int, dtype) -> np.ndarray:
+    """State field (stages first) -> bank layout, index channel * K + stage."""
+    a = np.asarray(arr, dtype=dtype)
+    if kind == _KIND_DIFF:
+        return np.ascontiguousarray(a.reshape(channels))
+    return np.ascontiguousarray(a.reshape(n_stages, channels).T).reshape(-1)
+
+
+def _from_flat(flat: np.ndarray, kind: str, chan: tuple[int, ...], n_stages: int) -> np.ndarray:
+    if kind == _KIND_DIFF:
+        return flat.reshape(chan)
+    channels = int(np.prod(chan, dtype=np.int64))
+    return flat.reshape(channels, n_stages).T.reshape((n_stages,) + chan)
+
+
+def _load(bank, st: State) -> None:
+    C = bank.channels
+    K = bank.stages
+    args = []
+    for name in _ARRAY_FIELDS:
+        dtype = (np.float64 if name in _FLOAT_FIELDS
+                 else np.uint8 if name == "started" else np.uint64)
+        args.append(_to_flat(getattr(st, name), st.kind, C, K, dtype))
+    msg = bank.load(*args)
+    if msg:
+        raise ValueError(f"state: {msg}")
+
+
+def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
+          chan: tuple[int, ...], t_last: float) -> State:
+    m = bank.channels * bank.stages
+    arrays = {name: np.empty(m, dtype=np.float64) for name in _FLOAT_FIELDS}
+    arrays["started"] = np.empty(m, dtype=np.uint8)
+    arrays.update({name: np.empty(m, dtype=np.uint64) for name in _COUNT_FIELDS})
+    bank.dump(*(arrays[n] for n in _ARRAY_FIELDS))
+    fields = {n: _from_flat(a, kind, chan, bank.stages) for n, a in arrays.items()}
+    return State(kind=kind, stages=stages, h=h, channel_shape=chan, t_last=t_last, **fields)
+
+
+def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
+                 chan: tuple[int, ...]) -> State | None:
+    if state is None:
+        return None
+    if not isinstance(state, State):
+        raise TypeError(f"state must be a homodiff State (result.state or obj.state), "
+                        f"got {type(state).__name__}")
+    if state.kind != kind:
+        raise ValueError(f"state is a {state.kind} state, this call needs a {kind} state")
+    if state.stages != stages:
+        raise ValueError(f"state was made with {_describe(state.stages)}, "
+                         f"this call uses {_describe(stages)}")
+    if state.channel_shape != chan:
+        raise ValueError(f"state has channels shaped {state.channel_shape}, "
+                         f"the input has channels shaped {chan}")
+    return state
+
+
+def _describe(stages: tuple[StageParams, ...]) -> str:
+    return " -> ".join(str(s.as_dict()) for s in stages)
+
+
+# --------------------------------------------------------------------------
+# batch
+
+
+@dataclass(frozen=True)
+class DiffResult:
+    """Result of :func:`differentiate` or :func:`cascade`.
+
+    Attributes
+    ----------
+    position : ndarray
+        Filtered position ``z1`` (stage 0), shaped like ``y``.
+    velocity : ndarray
+        First derivative, shaped like ``y``.
+    acceleration : ndarray or None
+        Second derivative (cascades of 2 or more stages), else None.
+    derivatives : tuple of ndarray
+        All outputs: position, 1st, 2nd, ... derivative.
+    state : State
+        Pass as ``state=`` to process the next chunk.
+    diagnostics : Diagnostics
+        Counters of the state (since its start), per channel.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray | None
+    derivatives: tuple[np.ndarray, ...]
+    state: State
+    diagnostics: Diagnostics
+
+
+def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int]:
+    """y -> (C-contiguous float64 (channels, n), normalized axis, channel shape, n)."""
+    arr = np.asarray(y)
+    if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating)
+                                     or np.issubdtype(arr.dtype, np.integer)):
+        raise TypeError(f"y must hold real numbers (float or integer dtype), got dtype "
+                        f"{arr.dtype} (shape {arr.shape})")
+    if arr.ndim == 0:
+        raise ValueError("y must have at least one dimension (samples along axis), "
+                         "got a scalar; use a streaming object for one sample")
+    if isinstance(axis, (bool, np.bool_)) or not isinstance(axis, (numbers.Integral,)):
+        raise TypeError(f"axis must be an integer, got {axis!r}")
+    ax = normalize_axis_index(int(axis), arr.ndim)
+    moved = np.moveaxis(arr, ax, -1)
+    chan = moved.shape[:-1]
+    n = moved.shape[-1]
+    channels = int(np.prod(chan, dtype=np.int64))
+    y2 = np.ascontiguousarray(moved.reshape(channels, n), dtype=np.float64)
+    return y2, ax, chan, n
+
+
+def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, float]:
+    """Timestamps -> (period of each sample, nominal h for init, last timestamp)."""
+    tt = np.asarray(t)
+    if tt.dtype == np.bool_ or not (np.issubdtype(tt.dtype, np.floating)
+                                    or np.issubdtype(tt.dtype, np.integer)):
+        raise TypeError(f"t must hold real numbers, got dtype {tt.dtype}")
+    tt = np.ascontiguousarray(tt, dtype=np.float64)
+    if tt.shape != (n,):
+        raise ValueError(f"t must be shaped ({n},), one timestamp per sample along axis; "
+                         f"got shape {tt.shape}")
+    bad = np.flatnonzero(~np.isfinite(tt))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"t must be finite: t[{i}] = {tt[i]!r} (first bad index {i})")
+    d = np.diff(tt)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise ValueError(f"t must be strictly increasing: t[{i}] = {tt[i]!r} <= "
+                         f"t[{i - 1}] = {tt[i - 1]!r} (first bad index {i})")
+    if state is not None:
+        h0 = state.h
+    elif d.size:
+        h0 = float(np.median(d))
+    else:
+        h0 = 1.0  # never read: the first period of a fresh state is ignored
+    dt = np.empty(n, dtype=np.float64)
+    dt[1:] = d
+    if n:
+        if state is not None and math.isfinite(state.t_last):
+            first = tt[0] - state.t_last
+            if not first > 0:
+                raise ValueError(f"t must be strictly increasing: t[0] = {tt[0]!r} is not "
+                                 f"after the state's last timestamp {state.t_last!r} "
+                                 "(first bad index 0)")
+            dt[0] = first
+        else:
+            # a fresh state ignores it; a state from a call without timestamps
+            # continues at its nominal period
+            dt[0] = h0
+    t_last = float(tt[-1]) if n else (state.t_last if state is not None else math.nan)
+    return dt, h0, t_last
+
+
+def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
+         caller: str) -> DiffResult:
+    if h is None and t is None:
+        raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
+    if h is not None and t is not None:
+        raise TypeError(f"{caller}() takes either h or t, not both")
+    y2, ax, chan, n = _as_signal(y, axis)
+    if t is None:
+        hv = _check_h(h)
+        stages = make_stages(hv)
+        st = _check_state(state, kind, stages, chan)
+        dt = None
+        t_last = (st.t_last if n == 0 else math.nan) if st is not None else math.nan
+    else:
+        st0 = state if isinstance(state, State) else None
+        dt, hv, t_last = _periods(t, n, st0)
+        stages = make_stages(hv)
+        st = _check_state(state, kind, stages, chan)
+    bank = _new_bank(kind, stages, hv, y2.shape[0])
+    if st is not None:
+        _load(bank, st)
+    out = np.empty((bank.outputs, y2.shape[0], n), dtype=np.float64)
+    if dt is None:
+        bank.process(y2, out)
+    else:
+        bank.process_dt(y2, dt, out)
+    new_state = _dump(bank, kind, stages, hv, chan, t_last)
+    derivs = tuple(np.moveaxis(out[j].reshape(chan + (n,)), -1, ax) for j in range(out.shape[0]))
+    return DiffResult(position=derivs[0], velocity=derivs[1],
+                      acceleration=derivs[2] if len(derivs) > 2 else None,
+                      derivatives=derivs, state=new_state, diagnostics=new_state.diagnostics)
+
+
+def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
+                  lambda1: float | None = None, lambda2: float | None = None,
+                  alpha: float | None = None, mu: float = 1.0, theta: float = 0.0,
+                  axis: int = -1, state: State | None = None) -> DiffResult:
+    r"""Position and velocity of sampled signals by a discretized differentiator.
+
+    Each step (``e = y_k - z1``, ``k1 = lambda1 mu``, ``k2 = lambda2 mu^2``;
+    methods.md, "Each method"):
+
+    * ``bd``: backward difference ``(y_k - y_{k-1}) / h``;
+    * ``e2d``: explicit Euler of [S] eq. 7 ([P] eq. 3, [M] eq. 17);
+    * ``implicit``: implicit Euler ([S] eq. 9, [M] eq. 19), the reference
+      that the semi-implicit schemes improve on;
+    * ``sides``: semi-implicit with explicit sign ([P] eq. 4-9);
+    * ``sidl``: semi-implicit pseudo-linearisation ([P] eq. 10-12); its error
+      memory ``eps = 0`` is a fixed point where it equals the backward
+      difference, hence its noise sensitivity at fast sampling;
+    * ``sidp`` / ``sidmp``: one projector ``N_1``, no flag ([P] eq. 13;
+      ``sidmp`` with ``theta``)::
+
+          z2+ = z2 + h k2 |e|^(2 alpha - 1) N_1,   z1+ = z1 + h (z2+ + k1 |e|^alpha N_1)
+
+    * ``sihd1``: one projector with the convergence flag ``E`` ([S] eq. 10-11,
+      14): ``z2+ = z2 + E h k2 |e|^(2 alpha - 1) N_1``;
+    * ``sihd2`` (default): two projectors with the flag ([S] eq. 12-13, 15;
+      [M] eq. 23-27): ``z2+ = z2 + E h k2 |e|^(2 alpha - 1) N_2``,
+      ``z1+ = z1 + h (z2+ + k1 |e|^alpha N_1)``,
+
+    with the projector (order q, ``p = q (1 - alpha)``, ``l_q = lambda_q (mu h)^q``)
+    ``N_q = (1 - theta) sign(e)|e|^p / l_q`` if ``(1 - theta)|e|^p < l_q``,
+    ``sign(e)`` otherwise, and ``E = 1`` inside SD (``q = 1`` unsaturated).
+
+    Parameters
+    ----------
+    y : array_like, real
+        Samples along ``axis``; any other axes are independent channels.
+        Computed in float64 (float32 and integer inputs are converted).
+        NaN or infinite samples are rejected (see the module notes) and
+        counted in ``diagnostics.rejected``.
+    h : float, optional
+        Sampling period in (0, inf). Exactly one of ``h`` and ``t``.
+    t : array_like, shape (n,), optional
+        Timestamps of the samples along ``axis`` (irregular sampling), finite
+        and strictly increasing; sample k then uses ``h_k = t_k - t_{k-1}``.
+    method : str
+        One of ``bd, e2d, implicit, sides, sidl, sidp, sidmp, sihd1, sihd2``.
+    lambda1, lambda2 : float
+        Gains in (0, inf); required by every method but ``bd`` (which ignores
+        all the gains).
+    alpha : float
+        Homogeneity degree in [0.5, 1] (0.5 super-twisting, 1 linear);
+        required by every method but ``bd``.
+    mu : float
+        Gain scale in (0, inf), default 1.
+    theta : float
+        Noise attenuation of the projectors in [0, 1), default 0; read by
+        ``sidp, sidmp, sihd1, sihd2`` only (ignored, unchecked, by the others).
+    axis : int
+        Axis of the samples, default the last.
+    state : State, optional
+        ``result.state`` of the previous chunk (same method, parameters and
+        channels; the sampling period may differ). Default: fresh start.
+
+    Returns
+    -------
+    DiffResult
+        ``position``, ``velocity`` shaped like ``y``; ``state``;
+        ``diagnostics`` (share of steps inside SD and SD', rejected and
+        saturated steps, per channel).
+
+    Raises
+    ------
+    TypeError
+        Missing gain, ``h``/``t`` both or neither given, non-real input.
+    ValueError
+        A parameter out of range (the message names it and its range), bad
+        ``t``, or a ``state`` from another method or shape.
+
+    Examples
+    --------
+    A ramp of slope 2 sampled at 10 ms: the backward difference is exact, and
+    SIHD-2 with ``theta = 0`` equals it once inside SD (methods.md):
+
+    >>> import numpy as np
+    >>> import homodiff
+    >>> h = 0.1
+    >>> y = 2.0 * h * np.arange(6)
+    >>> homodiff.differentiate(y, h, method="bd").velocity.round(12)
+    array([0., 2., 2., 2., 2., 2.])
+    >>> r = homodiff.differentiate(y, h, lambda1=20.0, lambda2=200.0, alpha=0.9)
+    >>> r.velocity.round(12)
+    array([0., 2., 2., 2., 2., 2.])
+    >>> float(r.diagnostics.share_sd)
+    1.0
+
+    Chunks carried over with the state give the same result as one pass:
+
+    >>> a = homodiff.differentiate(y[:3], h, lambda1=20.0, lambda2=200.0, alpha=0.9)
+    >>> b = homodiff.differentiate(y[3:], h, lambda1=20.0, lambda2=200.0, alpha=0.9,
+    ...                            state=a.state)
+    >>> bool(np.array_equal(np.concatenate([a.velocity, b.velocity]), r.velocity))
+    True
+    """
+
+    def make(hv: float) -> tuple[StageParams, ...]:
+        return (_make_stage(method, lambda1, lambda2, alpha, mu, theta, hv),)
+
+    return _run(y, h, t, axis, state, _KIND_DIFF, make, "differentiate")
+
+
+def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
+            axis: int = -1, state: State | None = None) -> DiffResult:
+    """Higher derivatives by a cascade of second-order differentiators.
+
+    Stage 0 reads ``y`` and gives the position and the velocity; stage i > 0
+    reads the velocity ``z2`` of stage i-1 and gives the (i+1)-th derivative
+    (methods.md, Cascade; [P] Fig. 1, [M] Fig. 3). With two stages, stage a
+    gives ``za1`` (position) and ``za2``, stage b reads ``za2`` and gives
+    ``zb1`` (velocity, filtered) and ``zb2`` (acceleration); the outputs are
+    ``za1`` (position), ``za2`` (velocity, as in the seeds' figures) and
+    ``zb2`` (acceleration).
+
+    Parameters
+    ----------
+    y, h, t, axis, state
+        As in :func:`differentiate`.
+    stages : list of dict
+        1 to 4 stages, each a dict with ``method`` (default ``'sihd2'``) and the
+        parameters it uses (``lambda1, lambda2, alpha, mu, theta``, as in
+        :func:`differentiate`). The sampling period is common.
+
+    Returns
+    -------
+    DiffResult
+        ``position``, ``velocity``, ``acceleration`` (None with one stage),
+        ``derivatives`` (position, 1st, ..., K-th derivative), ``state``,
+        ``diagnostics`` (arrays shaped ``(n_stages, *channels)``).
+
+    Examples
+    --------
+    A parabola ``y = t^2`` through two SIHD-2 stages (``theta = 0``): once
+    inside SD both stages are exact backward differences, so the velocity is
+    ``2 t - h`` and the acceleration 2:
+
+    >>> import numpy as np
+    >>> import homodiff
+    >>> h = 0.1
+    >>> tt = h * np.arange(8)
+    >>> st = [dict(method="sihd2", lambda1=30.0, lambda2=300.0, alpha=0.9)] * 2
+    >>> r = homodiff.cascade(tt**2, h, stages=st)
+    >>> r.acceleration[-3:].round(9)
+    array([2., 2., 2.])
+    >>> len(r.derivatives)
+    3
+    """
+
+    def make(hv: float) -> tuple[StageParams, ...]:
+        return _stages_from_dicts(stages, hv, "cascade")
+
+    return _run(y, h, t, axis, state, _KIND_CASCADE, make, "cascade")
+
+
+# --------------------------------------------------------------------------
+# streaming
+
+
+class Estimate(NamedTuple):
+    """Estimates after one sample: ``position`` (z1) and ``velocity`` (z2)."""
+
+    position: Any
+    velocity: Any
+
+
+class CascadeEstimate(NamedTuple):
+    """Estimates of a cascade after one sample."""
+
+    position: Any
+    velocity: Any
+    acceleration: Any
+    derivatives: tuple
+
+
+def _channel_shape(channels: Any) -> tuple[int, ...] | None:
+    if channels is None:
+        return None
+    if isinstance(channels, (numbers.Integral, np.integer)) and not isinstance(channels, bool):
+        channels = (int(channels),)
+    if not isinstance(channels, (tuple, list)) or not all(
+            isinstance(c, (numbers.Integral, np.integer)) and not isinstance(c, bool)
+            for c in channels):
+        raise TypeError(f"channels must be None, an int or a tuple of ints, got {channels!r}")
+    shape = tuple(int(c) for c in channels)
+    if not shape or any(c < 1 for c in shape):
+        raise ValueError(f"channels must be positive, got {channels!r}")
+    return shape
+
+
+class _Streaming:
+    """Sample-by-sample processing over the C step (shared by all methods)."""
+
+    _kind = _KIND_DIFF
+
+    def _setup(self, h: Any, stages: tuple[StageParams, ...] | None, channels: Any,
+               state: Any, stage_args: dict | None = None) -> None:
+        hv = _check_h(h)
+        if stages is None:
+            stages = (_make_stage(h=hv, caller=type(self).__name__, **stage_args),)
+        shape = _channel_shape(channels)
+        self._h = hv
+        self._stages = stages
+        self._scalar = shape is None
+        self._chan: tuple[int, ...] = () if shape is None else shape
+        self._C = int(np.prod(self._chan, dtype=np.int64))
+        self._bank = _new_bank(self._kind, stages, hv, self._C)
+        self._t_last = math.nan
+        self._out = np.empty((self._bank.outputs, self._C), dtype=np.float64)
+        if state is not None:
+            self.state = state
+
+    # public API -------------------------------------------------------------
+
+    @property
+    def h(self) -> float:
+        """Nominal sampling period."""
+        return self._h
+
+    @property
+    def channels(self) -> tuple[int, ...] | None:
+        """Channel shape, None for one scalar signal."""
+        return None if self._scalar else self._chan
+
+    @property
+    def stages(self) -> tuple[StageParams, ...]:
+        """Validated parameters (one per stage)."""
+        return self._stages
+
+    def reset(self) -> None:
+        """Back to the fresh state (not started, counters cleared)."""
+        self._bank.reset()
+        self._t_last = math.nan
+
+    @property
+    def state(self) -> State:
+        """A copy of the current state (the same type as ``result.state``)."""
+        return _dump(self._bank, self._kind, self._stages, self._h, self._chan, self._t_last)
+
+    @state.setter
+    def state(self, st: State) -> None:
+        st = _check_state(st, self._kind, self._stages, self._chan)
+        if st is None:
+            raise TypeError("state must be a homodiff State, got None (use reset())")
+        _load(self._bank, st)  # atomic: raises before changing anything
+        self._t_last = st.t_last
+
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """Counters since the start, per channel."""
+        return self.state.diagnostics
+
+    def update(self, y: Any, dt: float | None = None):
+        """Consumes one sample (one per channel) and returns the new estimates.
+
+        Parameters
+        ----------
+        y : float or array_like
+            The sample: a real number, or an array shaped like ``channels``.
+            NaN or infinite: rejected (estimates unchanged, prediction
+            returned, counted).
+        dt : float, optional
+            Period since the previous sample, in (0, inf) (irregular
+            sampling); default the nominal ``h``. Ignored for the first sample.
+
+        Returns
+        -------
+        Estimate or CascadeEstimate
+            Floats for a scalar object, arrays shaped like ``channels`` else.
+        """
+        if dt is not None:
+            dtv = _real("dt", dt)
+            if not (math.isfinite(dtv) and dtv > 0.0):
+                raise ValueError(f"dt must be in (0, inf), got {dt!r}")
+        if self._scalar:
+            if isinstance(y, (bool, np.bool_)) or not isinstance(y, (numbers.Real, np.ndarray)):
+                raise TypeError(f"y must be a real number for a scalar "
+                                f"{type(self).__name__}, got {y!r}")
+            if isinstance(y, np.ndarray):
+                if y.shape != ():
+                    raise ValueError(f"y must be a scalar (channels=None), got shape {y.shape}")
+                y = _real("y", y)
+            vals = self._bank.step1(float(y)) if dt is None else \
+                self._bank.step1_dt(float(y), dtv)
+            return self._pack(vals)
+        arr = np.asarray(y)
+        if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating)
+                                         or np.issubdtype(arr.dtype, np.integer)):
+            raise TypeError(f"y must hold real numbers, got dtype {arr.dtype}")
+        if arr.shape != self._chan:
+            raise ValueError(f"y must be shaped {self._chan} (channels), got {arr.shape}")
+        yv = np.ascontiguousarray(arr, dtype=np.float64).reshape(self._C)
+        out = self._out
+        if dt is None:
+            self._bank.step(yv, out)
+        else:
+            self._bank.step_dt(yv, dtv, out)
+        return self._pack(tuple(out[j].reshape(self._chan).copy() for j in range(out.shape[0])))
+
+    def _pack(self, vals: tuple):
+        self._t_last = math.nan
+        return Estimate(vals[0], vals[1])
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self._stages[0].as_dict().items()
+                           if k != "method")
+        sep = ", " if params else ""
+        return f"{type(self).__name__}(h={self._h!r}{sep}{params}, channels={self.channels!r})"
+
+
+class BD(_Streaming):
+    """Streaming backward difference ``v_k = (y_k - y_{k-1}) / h`` (methods.md).
+
+    The baseline of the seeds ([S] std table, [P] figures). The first sample
+    gives velocity 0.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period in (0, inf).
+    channels : None, int or tuple of int
+        None: ``update`` takes and returns floats; else arrays of this shape.
+    state : State, optional
+        Start from a saved state (batch or streaming).
+
+    Examples
+    --------
+    >>> import homodiff
+    >>> d = homodiff.BD(h=0.5)
+    >>> [d.update(v).velocity for v in (1.0, 2.0, 4.0)]
+    [0.0, 2.0, 4.0]
+    """
+
+    def __init__(self, h: float, *, channels: Any = None, state: State | None = None):
+        self._setup(h, None, channels, state, dict(method="bd", lambda1=None, lambda2=None,
+                                                   alpha=None, mu=None, theta=None))
+
+
+class _GainsNoTheta(_Streaming):
+    _method = ""
+
+    def __init__(self, h: float, *, lambda1: float, lambda2: float, alpha: float,
+                 mu: float = 1.0, channels: Any = None, state: State | None = None):
+        self._setup(h, None, channels, state, dict(method=self._method, lambda1=lambda1,
+                                                   lambda2=lambda2, alpha=alpha, mu=mu,
+                                                   theta=None))
+
+
+class _GainsTheta(_Streaming):
+    _method = ""
+
+    def __init__(self, h: float, *, lambda1: float, lambda2: float, alpha: float,
+                 mu: float = 1.0, theta: float = 0.0, channels: Any = None,
+                 state: State | None = None):
+        self._setup(h, None, channels, state, dict(method=self._method, lambda1=lambda1,
+                                                   lambda2=lambda2, alpha=alpha, mu=mu,
+                                                   theta=theta))
+
+
+_STREAM_PARAMS = """
+    Parameters
+    ----------
+    h : float
+        Sampling period in (0, inf).
+    lambda1, lambda2 : float
+        Gains in (0, inf); ``k1 = lambda1 mu``, ``k2 = lambda2 mu^2``.
+    alpha : float
+        Homogeneity degree in [0.5, 1].
+    mu : float
+        Gain scale in (0, inf), default 1.{theta}
+    channels : None, int or tuple of int
+        None: ``update`` takes and returns floats; else arrays of this shape.
+    state : State, optional
+        Start from a saved state (batch or streaming).
+"""
+_THETA_DOC = """
+    theta : float
+        Noise attenuation of the projectors in [0, 1), default 0."""
+
+
+class E2D(_GainsNoTheta):
+    __doc__ = ("""Streaming explicit Euler differentiator (E2D; [P] eq. 3, [M] eq. 17).
+
+    ``z1+ = z1 + h (z2 + k1 |e|^alpha sign(e))``, ``z2+ = z2 + h k2 |e|^(2 alpha - 1) sign(e)``.
+    Diverges for a large ``h k1``: the core then clamps and counts
+    ``diagnostics.saturated``.
+""" + _STREAM_PARAMS.format(theta=""))
+    _method = "e2d"
+
+
+class Implicit(_GainsNoTheta):
+    __doc__ = ("""Streaming implicit Euler differentiator ([S] eq. 9, [M] eq. 19).
+
+    With ``b = y_k - z1 - h z2``, ``e+ = sign(b) r`` where ``r >= 0`` solves
+    ``r + h k1 r^alpha + h^2 k2 r^(2 alpha - 1) = |b|``; then
+    ``z2+ = z2 + h k2 |e+|^(2 alpha - 1) sign(e+)``, ``z1+ = y_k - e+``.
+""" + _STREAM_PARAMS.format(theta=""))
+    _method = "implicit"
+
+
+class SIDES(_GainsNoTheta):
+    __doc__ = ("""Streaming semi-implicit differentiator with explicit sign ([P] eq. 4-9).
+
+    ``r >= 0`` solves ``r + h k1 r^alpha = |e|``;
+    ``z2+ = z2 + h k2 r^(2 alpha - 1) sign(e)``,
+    ``z1+ = z1 + h (k1 r^alpha sign(e) + z2+)``.
+""" + _STREAM_PARAMS.format(theta=""))
+    _method = "sides"
+
+
+class SIDL(_GainsNoTheta):
+    __doc__ = ("""Streaming semi-implicit pseudo-linearised differentiator ([P] eq. 10-12).
+
+    The gains are frozen at the previous posterior error ``eps``: with
+    ``b = y_k - z1 - h z2``, ``m = |eps|^(2 (1 - alpha))``,
+    ``D = m + h k1 |eps|^(1 - alpha) + h^2 k2``: ``z2+ = z2 + h k2 b / D``,
+    ``e+ = b m / D``, ``z1+ = y_k - e+``, ``eps <- e+``. ``eps = 0`` is a fixed
+    point where SIDL equals the backward difference (methods.md): from the
+    default start it stays there, which is the method's behaviour.
+""" + _STREAM_PARAMS.format(theta=""))
+    _method = "sidl"
+
+
+class SIDP(_GainsTheta):
+    __doc__ = ("""Streaming semi-implicit differentiator, one projector, no flag ([P] eq. 13).
+
+    ``z2+ = z2 + h k2 |e|^(2 alpha - 1) N_1``, ``z1+ = z1 + h (z2+ + k1 |e|^alpha N_1)``,
+    ``N_1`` the projector of :func:`differentiate` (``theta = 0`` in [P]).
+""" + _STREAM_PARAMS.format(theta=_THETA_DOC))
+    _method = "sidp"
+
+
+class SIDMP(_GainsTheta):
+    __doc__ = ("""Streaming SIDMP: SIDP with the noise attenuation ``theta`` ([P] eq. 13).
+
+    The recursion of :class:`SIDP`; [P] Table I uses ``theta = 0.5``.
+""" + _STREAM_PARAMS.format(theta=_THETA_DOC))
+    _method = "sidmp"
+
+
+class SIHD1(_GainsTheta):
+    __doc__ = ("""Streaming SIHD-1: one projector with the convergence flag ([S] eq. 10-11, 14).
+
+    ``z2+ = z2 + E h k2 |e|^(2 alpha - 1) N_1``, ``z1+ = z1 + h (z2+ + k1 |e|^alpha N_1)``,
+    ``E = 1`` inside SD, else 0 (the velocity is then frozen).
+""" + _STREAM_PARAMS.format(theta=_THETA_DOC))
+    _method = "sihd1"
+
+
+class SIHD2(_GainsTheta):
+    __doc__ = ("""Streaming SIHD-2: two projectors with the flag ([S] eq. 12-13, 15; [M] eq. 23-27).
+
+    ``z2+ = z2 + E h k2 |e|^(2 alpha - 1) N_2``, ``z1+ = z1 + h (z2+ + k1 |e|^alpha N_1)``.
+    Check ``diagnostics.share_sd``: 0 means the error never entered SD and
+    the velocity never moved (lock-up, methods.md).
+""" + _STREAM_PARAMS.format(theta=_THETA_DOC) + """
+    Examples
+    --------
+    >>> import homodiff
+    >>> d = homodiff.SIHD2(h=0.1, lambda1=20.0, lambda2=200.0, alpha=0.9)
+    >>> for k in range(4):
+    ...     est = d.update(0.3 * k)
+    >>> round(est.velocity, 9)
+    3.0
+    >>> d.reset(); d.update(1.0)
+    Estimate(position=1.0, velocity=0.0)
+""")
+    _method = "sihd2"
+
+
+class Cascade(_Streaming):
+    """Streaming cascade of second-order differentiators (methods.md, Cascade).
+
+    Stage 0 reads ``y``, stage i > 0 reads the velocity of stage i-1 ([P]
+    Fig. 1, [M] Fig. 3); see :func:`cascade`.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period in (0, inf), common to all stages.
+    stages : list of dict
+        1 to 4 stages, as in :func:`cascade`.
+    channels : None, int or tuple of int
+        None: ``update`` takes and returns floats; else arrays of this shape.
+    state : State, optional
+        Start from a saved cascade state.
+
+    Examples
+    --------
+    >>> import homodiff
+    >>> st = [dict(method="sihd2", lambda1=30.0, lambda2=300.0, alpha=0.9)] * 2
+    >>> c = homodiff.Cascade(h=0.1, stages=st)
+    >>> for k in range(8):
+    ...     est = c.update((0.1 * k) ** 2)
+    >>> round(est.acceleration, 6)
+    2.0
+    """
+
+    _kind = _KIND_CASCADE
+
+    def __init__(self, h: float, *, stages: Any, channels: Any = None,
+                 state: State | None = None):
+        hv = _check_h(h)
+        self._setup(hv, _stages_from_dicts(stages, hv, "Cascade"), channels, state)
+
+    def _pack(self, vals: tuple):
+        self._t_last = math.nan
+        vals = tuple(vals)
+        return CascadeEstimate(vals[0], vals[1], vals[2] if len(vals) > 2 else None, vals)
+
+    def __repr__(self) -> str:
+        return (f"Cascade(h={self._h!r}, stages={[s.as_dict() for s in self._stages]!r}, "
+                f"channels={self.channels!r})")

@@ -1,0 +1,544 @@
+/*
+ * C benchmark of the homodiff core (issue 6): nanoseconds per sample of every
+ * method through the public API, double and float, one channel and NCH = 8
+ * channels, beside the floors of the projector methods (one pow per sample,
+ * dependent chain and independent values) and of the memory traffic.
+ *
+ *   bench_core suite N REPS N_MEM          -> JSON on stdout
+ *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA
+ *        times hd_diff_f64_process over N float64 read from FILE (raw,
+ *        native endian), for the Python batch comparison -> JSON on stdout
+ *
+ * Clock: clock_gettime(CLOCK_MONOTONIC). Every case is timed REPS times; the
+ * repetitions are interleaved over the cases (rep 1 of every case, then rep
+ * 2, ...) so that a slow period of the machine spreads over all cases and
+ * the ratios of one run stay meaningful. Raw per-repetition figures are
+ * printed; bench/ computes medians and spreads.
+ *
+ * Before timing, a verification pass checks that every layout gives the
+ * same outputs as one hd_diff_*_process call on that channel, bitwise.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "homodiff/homodiff.h"
+
+#ifndef BENCH_C_FLAGS
+#define BENCH_C_FLAGS "unknown"
+#endif
+#ifndef BENCH_C_COMPILER
+#define BENCH_C_COMPILER "unknown"
+#endif
+
+#define NCH 8
+#define N_PROBES 8
+#define BCAT_(a, b) a##_##b
+#define BCAT(a, b) BCAT_(a, b)
+#define BSTR_(a) #a
+#define BSTR(a) BSTR_(a)
+
+/* Which synthetic recording a method is timed on (the seed it comes from). */
+typedef enum { SIG_CRAFT = 0, SIG_PNEUMATIC = 1 } signal_kind;
+
+typedef struct method_cfg {
+    const char *name;
+    hd_method method;
+    double h, lambda1, lambda2, mu, alpha, theta;
+    signal_kind signal;
+} method_cfg;
+
+/* The seeds' parameters (methods.md, "Parameters used in the seeds"):
+ * CRAFT ([S] eq. 16): lambda1 = 2e4, lambda2 = 1e4, alpha = 0.81,
+ * theta = 0.9, h = 1 ms; pneumatic ([P] Table I, stage a): lambda1 = 1.5,
+ * lambda2 = 0.625, alpha = 0.75, h = 0.2 ms; SIDES 0.25, 0.025, alpha = 0.5;
+ * SIDMP theta = 0.5. The implicit scheme has no table in the seeds: it is
+ * timed with the CRAFT set (general alpha: the root solve). */
+static const method_cfg METHODS[] = {
+    {"bd", HD_METHOD_BD, 1e-3, 0, 0, 1, 1, 0, SIG_CRAFT},
+    {"e2d", HD_METHOD_E2D, 2e-4, 1.5, 0.625, 1, 0.75, 0, SIG_PNEUMATIC},
+    {"implicit", HD_METHOD_IMPLICIT, 1e-3, 2e4, 1e4, 1, 0.81, 0, SIG_CRAFT},
+    {"sides", HD_METHOD_SIDES, 2e-4, 0.25, 0.025, 1, 0.5, 0, SIG_PNEUMATIC},
+    {"sidl", HD_METHOD_SIDL, 2e-4, 1.5, 0.625, 1, 0.75, 0, SIG_PNEUMATIC},
+    {"sidp", HD_METHOD_SIDP, 2e-4, 1.5, 0.625, 1, 0.75, 0, SIG_PNEUMATIC},
+    {"sidmp", HD_METHOD_SIDMP, 2e-4, 1.5, 0.625, 1, 0.75, 0.5, SIG_PNEUMATIC},
+    {"sihd1", HD_METHOD_SIHD1, 1e-3, 2e4, 1e4, 1, 0.81, 0.9, SIG_CRAFT},
+    {"sihd2", HD_METHOD_SIHD2, 1e-3, 2e4, 1e4, 1, 0.81, 0.9, SIG_CRAFT},
+};
+#define N_METHODS (sizeof METHODS / sizeof METHODS[0])
+
+/* Exponent of the pow floors: 1 - alpha of the CRAFT set, the power every
+ * projector step needs (a = |e|^(1-alpha), methods.md). */
+#define FLOOR_EXPONENT 0.19
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+/* splitmix64: a small deterministic generator for the synthetic noise. */
+static unsigned long long rng_state = 0x9E3779B97F4A7C15ULL;
+static double rng_uniform(void)
+{
+    unsigned long long z = (rng_state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return (double)(z >> 11) * (1.0 / 9007199254740992.0);
+}
+/* Approximately Gaussian (sum of 4 uniforms, unit variance). */
+static double rng_noise(void)
+{
+    return (rng_uniform() + rng_uniform() + rng_uniform() + rng_uniform() - 2.0) *
+           1.7320508075688772;
+}
+
+/* Channel c of a synthetic recording, n samples with period h.
+ * CRAFT-like motor angle: two sines (10 rad at 0.2 Hz, 1 rad at 1.3 Hz),
+ * noise 1e-3 rad, quantised by a 4096-count encoder.
+ * Pneumatic-like: the seed's reference 0.04 sin(0.15 t) m plus 1e-5 m noise. */
+static void make_signal(double *y, size_t n, double h, signal_kind kind, int c)
+{
+    const double two_pi = 6.283185307179586;
+    const double q = two_pi / 4096.0;
+    size_t k;
+    for (k = 0; k < n; ++k) {
+        const double t = (double)k * h;
+        double v;
+        if (kind == SIG_CRAFT) {
+            v = 10.0 * sin(two_pi * 0.2 * t + 0.7 * c) +
+                1.0 * sin(two_pi * 1.3 * t + 0.3 * c) + 1e-3 * rng_noise();
+            v = q * floor(v / q + 0.5);
+        } else {
+            v = 0.04 * sin(0.15 * t + 0.7 * c) + 1e-5 * rng_noise();
+        }
+        y[k] = v;
+    }
+}
+
+static void *xmalloc(size_t bytes)
+{
+    void *p = malloc(bytes ? bytes : 1);
+    if (!p) {
+        fprintf(stderr, "bench_core: out of memory (%zu bytes)\n", bytes);
+        exit(2);
+    }
+    return p;
+}
+
+/* ---- the two flavours of the kernels ---- */
+#define BT double
+#define BS f64
+#define BPOW pow
+#define BFABS fabs
+#include "bench_flavour.h"
+#undef BT
+#undef BS
+#undef BPOW
+#undef BFABS
+
+#define BT float
+#define BS f32
+#define BPOW powf
+#define BFABS fabsf
+#include "bench_flavour.h"
+#undef BT
+#undef BS
+#undef BPOW
+#undef BFABS
+
+/* Data of one flavour: planar and interleaved inputs of NCH channels for
+ * every signal kind, and two output sets. */
+typedef struct {
+    void *y_planar[2], *y_inter[2];
+    void *z1a, *z2a, *z1b, *z2b;
+} flavour_data;
+
+/* Cases of the suite. */
+typedef enum {
+    L_PROCESS_1CH = 0, L_STEP_1CH, L_INTERLEAVED, L_PLANAR, N_LAYOUTS
+} layout;
+static const char *LAYOUT_NAME[N_LAYOUTS] = {"process_1ch", "step_1ch",
+                                             "interleaved_8ch", "planar_8ch"};
+
+typedef enum {
+    F_POW_DEPENDENT = 0, F_POW_INDEPENDENT, F_STREAM, F_BD_LARGE, N_FLOORS
+} floor_kind;
+static const char *FLOOR_NAME[N_FLOORS] = {"pow_dependent", "pow_independent",
+                                           "stream_r1w2", "bd_process_large"};
+
+static void print_times(const double *t, int reps)
+{
+    int r;
+    printf("[");
+    for (r = 0; r < reps; ++r)
+        printf("%s%.6g", r ? ", " : "", t[r]);
+    printf("]");
+}
+
+static int suite(size_t n, int reps, size_t n_mem)
+{
+    const size_t total = (size_t)NCH * n;
+    size_t m, c, k;
+    int f, r, L;
+    flavour_data d[2];
+    hd_diff_f64 st64[NCH];
+    hd_diff_f32 st32[NCH];
+    /* times[f][m][L][r], floor_times[f][F][r] */
+    double *times = xmalloc(sizeof(double) * 2 * N_METHODS * N_LAYOUTS * (size_t)reps);
+    double *ftimes = xmalloc(sizeof(double) * 2 * N_FLOORS * (size_t)reps);
+    size_t mismatch[2][N_METHODS][N_LAYOUTS];
+    double maxdiff[2][N_METHODS][N_LAYOUTS];
+    hd_diag diag[2][N_METHODS];
+    double *ym64, *z1m64, *z2m64;
+    float *ym32, *z1m32, *z2m32;
+    double sink = 0.0;
+
+#define T_AT(f, m, L, r) times[((((size_t)(f) * N_METHODS + (m)) * N_LAYOUTS + (L)) * (size_t)reps) + (r)]
+#define F_AT(f, F, r) ftimes[(((size_t)(f) * N_FLOORS + (F)) * (size_t)reps) + (r)]
+
+    /* inputs: double first, float is the rounded double */
+    for (f = 0; f < 2; ++f) {
+        const size_t es = f == 0 ? sizeof(double) : sizeof(float);
+        int s;
+        for (s = 0; s < 2; ++s) {
+            d[f].y_planar[s] = xmalloc(es * total);
+            d[f].y_inter[s] = xmalloc(es * total);
+        }
+        d[f].z1a = xmalloc(es * total);
+        d[f].z2a = xmalloc(es * total);
+        d[f].z1b = xmalloc(es * total);
+        d[f].z2b = xmalloc(es * total);
+    }
+    {
+        int s;
+        double *tmp = xmalloc(sizeof(double) * n);
+        for (s = 0; s < 2; ++s) {
+            const double h = s == SIG_CRAFT ? 1e-3 : 2e-4;
+            for (c = 0; c < NCH; ++c) {
+                make_signal(tmp, n, h, (signal_kind)s, (int)c);
+                for (k = 0; k < n; ++k) {
+                    ((double *)d[0].y_planar[s])[c * n + k] = tmp[k];
+                    ((double *)d[0].y_inter[s])[k * NCH + c] = tmp[k];
+                    ((float *)d[1].y_planar[s])[c * n + k] = (float)tmp[k];
+                    ((float *)d[1].y_inter[s])[k * NCH + c] = (float)tmp[k];
+                }
+            }
+        }
+        free(tmp);
+    }
+    ym64 = xmalloc(sizeof(double) * n_mem);
+    z1m64 = xmalloc(sizeof(double) * n_mem);
+    z2m64 = xmalloc(sizeof(double) * n_mem);
+    ym32 = xmalloc(sizeof(float) * n_mem);
+    z1m32 = xmalloc(sizeof(float) * n_mem);
+    z2m32 = xmalloc(sizeof(float) * n_mem);
+    make_signal(ym64, n_mem, 1e-3, SIG_CRAFT, 0);
+    for (k = 0; k < n_mem; ++k)
+        ym32[k] = (float)ym64[k];
+    /* touch the output pages once so that first-touch faults are not timed */
+    memset(z1m64, 0, sizeof(double) * n_mem);
+    memset(z2m64, 0, sizeof(double) * n_mem);
+    memset(z1m32, 0, sizeof(float) * n_mem);
+    memset(z2m32, 0, sizeof(float) * n_mem);
+
+    /* ---- verification pass (also the warm-up) ---- */
+    for (m = 0; m < N_METHODS; ++m) {
+        const method_cfg *cfg = &METHODS[m];
+        const int s = (int)cfg->signal;
+        for (c = 0; c < NCH; ++c) {
+            make_state_f64(&st64[c], cfg);
+            make_state_f32(&st32[c], cfg);
+        }
+        /* reference: one process call per channel (planar) into a */
+        run_planar_f64(st64, d[0].y_planar[s], d[0].z1a, d[0].z2a, n);
+        run_planar_f32(st32, d[1].y_planar[s], d[1].z1a, d[1].z2a, n);
+        diag[0][m] = st64[0].diag;
+        diag[1][m] = st32[0].diag;
+        for (f = 0; f < 2; ++f)
+            for (L = 0; L < N_LAYOUTS; ++L) {
+                mismatch[f][m][L] = 0;
+                maxdiff[f][m][L] = 0.0;
+            }
+        /* process_1ch is the reference itself; step_1ch on channel 0 */
+        run_step_f64(&st64[0], d[0].y_planar[s], d[0].z1b, d[0].z2b, n);
+        run_step_f32(&st32[0], d[1].y_planar[s], d[1].z1b, d[1].z2b, n);
+        {
+            double md1, md2;
+            mismatch[0][m][L_STEP_1CH] =
+                count_mismatch_f64(d[0].z1a, d[0].z1b, n, &md1) +
+                count_mismatch_f64(d[0].z2a, d[0].z2b, n, &md2);
+            maxdiff[0][m][L_STEP_1CH] = md1 > md2 ? md1 : md2;
+            mismatch[1][m][L_STEP_1CH] =
+                count_mismatch_f32(d[1].z1a, d[1].z1b, n, &md1) +
+                count_mismatch_f32(d[1].z2a, d[1].z2b, n, &md2);
+            maxdiff[1][m][L_STEP_1CH] = md1 > md2 ? md1 : md2;
+        }
+        /* interleaved into b, compared channel by channel */
+        run_interleaved_f64(st64, d[0].y_inter[s], d[0].z1b, d[0].z2b, n);
+        run_interleaved_f32(st32, d[1].y_inter[s], d[1].z1b, d[1].z2b, n);
+        for (c = 0; c < NCH; ++c)
+            for (k = 0; k < n; ++k) {
+                const size_t pi = c * n + k, ii = k * NCH + c;
+                const double a64[2] = {((double *)d[0].z1a)[pi], ((double *)d[0].z2a)[pi]};
+                const double b64[2] = {((double *)d[0].z1b)[ii], ((double *)d[0].z2b)[ii]};
+                const float a32[2] = {((float *)d[1].z1a)[pi], ((float *)d[1].z2a)[pi]};
+                const float b32[2] = {((float *)d[1].z1b)[ii], ((float *)d[1].z2b)[ii]};
+                double md;
+                mismatch[0][m][L_INTERLEAVED] += count_mismatch_f64(a64, b64, 2, &md);
+                if (!(md <= maxdiff[0][m][L_INTERLEAVED]))
+                    maxdiff[0][m][L_INTERLEAVED] = md;
+                mismatch[1][m][L_INTERLEAVED] += count_mismatch_f32(a32, b32, 2, &md);
+                if (!(md <= maxdiff[1][m][L_INTERLEAVED]))
+                    maxdiff[1][m][L_INTERLEAVED] = md;
+            }
+    }
+
+    /* ---- timed passes, repetitions interleaved over the cases ---- */
+    for (r = 0; r < reps; ++r) {
+        for (m = 0; m < N_METHODS; ++m) {
+            const method_cfg *cfg = &METHODS[m];
+            const int s = (int)cfg->signal;
+            for (c = 0; c < NCH; ++c) {
+                make_state_f64(&st64[c], cfg);
+                make_state_f32(&st32[c], cfg);
+            }
+            for (f = 0; f < 2; ++f)
+                for (L = 0; L < N_LAYOUTS; ++L) {
+                    const double t0 = now_ns();
+                    double t1;
+                    size_t steps = n;
+                    if (f == 0) {
+                        switch ((layout)L) {
+                        case L_PROCESS_1CH: run_process_f64(&st64[0], d[0].y_planar[s], d[0].z1a, d[0].z2a, n); break;
+                        case L_STEP_1CH: run_step_f64(&st64[0], d[0].y_planar[s], d[0].z1a, d[0].z2a, n); break;
+                        case L_INTERLEAVED: run_interleaved_f64(st64, d[0].y_inter[s], d[0].z1a, d[0].z2a, n); steps = total; break;
+                        default: run_planar_f64(st64, d[0].y_planar[s], d[0].z1a, d[0].z2a, n); steps = total; break;
+                        }
+                        t1 = now_ns();
+                        sink += ((double *)d[0].z2a)[n - 1];
+                    } else {
+                        switch ((layout)L) {
+                        case L_PROCESS_1CH: run_process_f32(&st32[0], d[1].y_planar[s], d[1].z1a, d[1].z2a, n); break;
+                        case L_STEP_1CH: run_step_f32(&st32[0], d[1].y_planar[s], d[1].z1a, d[1].z2a, n); break;
+                        case L_INTERLEAVED: run_interleaved_f32(st32, d[1].y_inter[s], d[1].z1a, d[1].z2a, n); steps = total; break;
+                        default: run_planar_f32(st32, d[1].y_planar[s], d[1].z1a, d[1].z2a, n); steps = total; break;
+                        }
+                        t1 = now_ns();
+                        sink += ((float *)d[1].z2a)[n - 1];
+                    }
+                    T_AT(f, m, L, r) = (t1 - t0) / (double)steps;
+                }
+        }
+        /* floors, in the same repetition */
+        for (f = 0; f < 2; ++f) {
+            double t0, t1;
+            const int s = SIG_CRAFT;
+            t0 = now_ns();
+            if (f == 0)
+                sink += floor_pow_dependent_f64(d[0].y_planar[s], d[0].z1a, n, FLOOR_EXPONENT);
+            else
+                sink += floor_pow_dependent_f32(d[1].y_planar[s], d[1].z1a, n, (float)FLOOR_EXPONENT);
+            t1 = now_ns();
+            F_AT(f, F_POW_DEPENDENT, r) = (t1 - t0) / (double)n;
+
+            t0 = now_ns();
+            if (f == 0) {
+                floor_pow_independent_f64(d[0].y_inter[s], d[0].z1a, total, FLOOR_EXPONENT);
+                sink += ((double *)d[0].z1a)[total - 1];
+            } else {
+                floor_pow_independent_f32(d[1].y_inter[s], d[1].z1a, total, (float)FLOOR_EXPONENT);
+                sink += ((float *)d[1].z1a)[total - 1];
+            }
+            t1 = now_ns();
+            F_AT(f, F_POW_INDEPENDENT, r) = (t1 - t0) / (double)total;
+
+            t0 = now_ns();
+            if (f == 0) {
+                floor_stream_f64(ym64, z1m64, z2m64, n_mem);
+                sink += z2m64[n_mem - 1];
+            } else {
+                floor_stream_f32(ym32, z1m32, z2m32, n_mem);
+                sink += z2m32[n_mem - 1];
+            }
+            t1 = now_ns();
+            F_AT(f, F_STREAM, r) = (t1 - t0) / (double)n_mem;
+
+            if (f == 0) {
+                make_state_f64(&st64[0], &METHODS[0]);
+                t0 = now_ns();
+                run_process_f64(&st64[0], ym64, z1m64, z2m64, n_mem);
+                t1 = now_ns();
+                sink += z2m64[n_mem - 1];
+            } else {
+                make_state_f32(&st32[0], &METHODS[0]);
+                t0 = now_ns();
+                run_process_f32(&st32[0], ym32, z1m32, z2m32, n_mem);
+                t1 = now_ns();
+                sink += z2m32[n_mem - 1];
+            }
+            F_AT(f, F_BD_LARGE, r) = (t1 - t0) / (double)n_mem;
+        }
+    }
+
+    /* ---- JSON ---- */
+    printf("{\n  \"mode\": \"suite\",\n  \"compiler\": \"%s\",\n  \"compiler_version\": \"%s\",\n",
+           BENCH_C_COMPILER, __VERSION__);
+    printf("  \"flags\": \"%s\",\n  \"homodiff_version\": \"%d.%d.%d\",\n", BENCH_C_FLAGS,
+           HOMODIFF_VERSION_MAJOR, HOMODIFF_VERSION_MINOR, HOMODIFF_VERSION_PATCH);
+    printf("  \"n\": %zu,\n  \"channels\": %d,\n  \"reps\": %d,\n  \"n_mem\": %zu,\n", n, NCH,
+           reps, n_mem);
+    printf("  \"floor_exponent\": %.17g,\n  \"sink\": %.17g,\n", FLOOR_EXPONENT, sink);
+    printf("  \"methods\": [\n");
+    for (m = 0; m < N_METHODS; ++m) {
+        const method_cfg *cfg = &METHODS[m];
+        for (f = 0; f < 2; ++f) {
+            const hd_diag *dg = &diag[f][m];
+            printf("    {\"method\": \"%s\", \"dtype\": \"%s\", \"signal\": \"%s\",\n", cfg->name,
+                   f == 0 ? "float64" : "float32",
+                   cfg->signal == SIG_CRAFT ? "craft" : "pneumatic");
+            printf("     \"params\": {\"h\": %.17g, \"lambda1\": %.17g, \"lambda2\": %.17g, "
+                   "\"mu\": %.17g, \"alpha\": %.17g, \"theta\": %.17g},\n",
+                   cfg->h, cfg->lambda1, cfg->lambda2, cfg->mu, cfg->alpha, cfg->theta);
+            printf("     \"diag\": {\"steps\": %llu, \"inside_sd\": %llu, \"inside_sd2\": %llu, "
+                   "\"rejected\": %llu, \"saturated\": %llu},\n",
+                   (unsigned long long)dg->steps, (unsigned long long)dg->inside_sd,
+                   (unsigned long long)dg->inside_sd2, (unsigned long long)dg->rejected,
+                   (unsigned long long)dg->saturated);
+            printf("     \"layouts\": {");
+            for (L = 0; L < N_LAYOUTS; ++L) {
+                printf("%s\n       \"%s\": {\"ns_per_sample\": ", L ? "," : "", LAYOUT_NAME[L]);
+                print_times(&T_AT(f, m, L, 0), reps);
+                printf(", \"mismatches\": %zu, \"max_abs_diff\": %.17g}", mismatch[f][m][L],
+                       maxdiff[f][m][L]);
+            }
+            printf("}}%s\n", (m + 1 == N_METHODS && f == 1) ? "" : ",");
+        }
+    }
+    printf("  ],\n  \"floors\": [\n");
+    for (f = 0; f < 2; ++f)
+        for (L = 0; L < N_FLOORS; ++L) {
+            printf("    {\"floor\": \"%s\", \"dtype\": \"%s\", \"ns_per_sample\": ", FLOOR_NAME[L],
+                   f == 0 ? "float64" : "float32");
+            print_times(&F_AT(f, L, 0), reps);
+            printf("}%s\n", (f == 1 && L + 1 == N_FLOORS) ? "" : ",");
+        }
+    printf("  ]\n}\n");
+
+    for (f = 0; f < 2; ++f) {
+        int s;
+        for (s = 0; s < 2; ++s) {
+            free(d[f].y_planar[s]);
+            free(d[f].y_inter[s]);
+        }
+        free(d[f].z1a);
+        free(d[f].z2a);
+        free(d[f].z1b);
+        free(d[f].z2b);
+    }
+    free(ym64); free(z1m64); free(z2m64);
+    free(ym32); free(z1m32); free(z2m32);
+    free(times);
+    free(ftimes);
+    return 0;
+#undef T_AT
+#undef F_AT
+}
+
+/* Times hd_diff_f64_process over the samples of a file (the same array the
+ * Python batch run gets). */
+static int loop(int argc, char **argv)
+{
+    method_cfg cfg;
+    const char *path;
+    size_t n, got, k;
+    int reps, r;
+    double *y, *z1, *z2, *t, sum = 0.0;
+    hd_diff_f64 st;
+    FILE *fp;
+    if (argc != 12) {
+        fprintf(stderr, "usage: bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA\n");
+        return 2;
+    }
+    if (hd_method_from_name(argv[2], &cfg.method) != HD_OK) {
+        fprintf(stderr, "bench_core: unknown method '%s'\n", argv[2]);
+        return 2;
+    }
+    cfg.name = argv[2];
+    path = argv[3];
+    n = (size_t)strtoull(argv[4], NULL, 10);
+    reps = atoi(argv[5]);
+    cfg.h = strtod(argv[6], NULL);
+    cfg.lambda1 = strtod(argv[7], NULL);
+    cfg.lambda2 = strtod(argv[8], NULL);
+    cfg.mu = strtod(argv[9], NULL);
+    cfg.alpha = strtod(argv[10], NULL);
+    cfg.theta = strtod(argv[11], NULL);
+    if (n == 0 || reps < 1) {
+        fprintf(stderr, "bench_core: N must be >= 1 and REPS >= 1\n");
+        return 2;
+    }
+    y = xmalloc(sizeof(double) * n);
+    z1 = xmalloc(sizeof(double) * n);
+    z2 = xmalloc(sizeof(double) * n);
+    t = xmalloc(sizeof(double) * (size_t)reps);
+    fp = fopen(path, "rb");
+    if (!fp) {
+        fprintf(stderr, "bench_core: cannot open '%s'\n", path);
+        return 2;
+    }
+    got = fread(y, sizeof(double), n, fp);
+    fclose(fp);
+    if (got != n) {
+        fprintf(stderr, "bench_core: '%s' holds %zu samples, expected %zu\n", path, got, n);
+        return 2;
+    }
+    memset(z1, 0, sizeof(double) * n);
+    memset(z2, 0, sizeof(double) * n);
+    make_state_f64(&st, &cfg);
+    for (r = 0; r < reps; ++r) {
+        const double t0 = now_ns();
+        run_process_f64(&st, y, z1, z2, n);
+        t[r] = (now_ns() - t0) / (double)n;
+    }
+    for (k = 0; k < n; ++k)
+        sum += z2[k];
+    printf("{\"mode\": \"loop\", \"method\": \"%s\", \"n\": %zu, \"reps\": %d, \"flags\": \"%s\", "
+           "\"ns_per_sample\": ", cfg.name, n, reps, BENCH_C_FLAGS);
+    print_times(t, reps);
+    /* probes: the velocity at N_PROBES evenly spaced samples, printed with
+     * 17 digits so that the caller can compare them bitwise */
+    printf(", \"sum_velocity\": %.17g, \"probe_index\": [", sum);
+    for (k = 0; k < N_PROBES; ++k)
+        printf("%s%zu", k ? ", " : "", k * (n - 1) / (N_PROBES - 1));
+    printf("], \"probe_velocity\": [");
+    for (k = 0; k < N_PROBES; ++k)
+        printf("%s%.17g", k ? ", " : "", z2[k * (n - 1) / (N_PROBES - 1)]);
+    printf("]}\n");
+    free(y); free(z1); free(z2); free(t);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 2 && strcmp(argv[1], "suite") == 0) {
+        size_t n = argc > 2 ? (size_t)strtoull(argv[2], NULL, 10) : 131072;
+        int reps = argc > 3 ? atoi(argv[3]) : 7;
+        size_t n_mem = argc > 4 ? (size_t)strtoull(argv[4], NULL, 10) : 16777216;
+        if (n < 2 || reps < 1 || n_mem < 2) {
+            fprintf(stderr, "bench_core: N >= 2, REPS >= 1, N_MEM >= 2 required\n");
+            return 2;
+        }
+        return suite(n, reps, n_mem);
+    }
+    if (argc >= 2 && strcmp(argv[1], "loop") == 0)
+        return loop(argc, argv);
+    fprintf(stderr, "usage: bench_core suite [N REPS N_MEM] | bench_core loop METHOD FILE N REPS "
+                    "H LAMBDA1 LAMBDA2 MU ALPHA THETA\n");
+    return 2;
+}

@@ -174,6 +174,7 @@ def build_cases():
     single("sidl_pneu_h2", "sidl", dict(h=PNEU_H2, **PNEU_A), noisy_sine(0.04, 0.15 / (2 * math.pi), 2e-5), n=150)
     single("sidl_a1_sine", "sidl", MODERATE, noisy_sine(1.0, 1.0, 1e-3), alpha=1.0)
     single("sidl_a1_largehk", "sidl", LARGE_HK, steps([0.0, 1.0], 1e-3), alpha=1.0, mu=0.8)
+    single("sidl_a0.5_steps", "sidl", MODERATE, steps([0.0, 1.0], 1e-3), n=100, alpha=0.5)
     single("sidl_a0.6_ramp_jitter", "sidl", MODERATE, ramp(0.5, 1e-4), alpha=0.6, jitter=0.3)
 
     # ---- SIDP / SIDMP [P] eq. 13 (theta = 0 for SIDP)
@@ -186,6 +187,8 @@ def build_cases():
     single("sidmp_pneu_h1", "sidmp", dict(h=PNEU_H1, theta=PNEU_THETA, **PNEU_A), noisy_sine(0.04, 0.15 / (2 * math.pi), 2e-5))
     single("sidmp_pneu_h2", "sidmp", dict(h=PNEU_H2, theta=PNEU_THETA, **PNEU_A), noisy_sine(0.04, 0.15 / (2 * math.pi), 2e-5), n=150)
     single("sidmp_a0.75_encoder", "sidmp", dict(h=1e-3, lambda1=200.0, lambda2=1e4, theta=0.3), encoder(1.0, 1.0), alpha=0.75)
+    single("sidmp_a0.5_sine", "sidmp", dict(MODERATE, theta=0.4), noisy_sine(1.0, 1.0, 1e-3), n=200, alpha=0.5)
+    single("sidmp_a1_ramp", "sidmp", dict(h=1e-2, lambda1=150.0, lambda2=1e4, theta=0.3), ramp(1.0, 1e-3), n=200, alpha=1.0)
     single("sidmp_smallhk_a0.55", "sidmp", dict(SMALL_HK, theta=0.5), noisy_sine(0.5, 0.5, 1e-4), alpha=0.55, jitter=0.3)
 
     # ---- SIHD-1 [S] eq. 10-11, 14
@@ -395,6 +398,59 @@ def check_case(name, stages, y, dt, outs):
             if not abs(a - r) <= GUARD_TOL * max(1.0, abs(r)):
                 raise RuntimeError(f"case {name}: out_{j}[{i}] differs between arithmetics: {r!r} vs {a!r}")
     return margins.worst
+
+
+# ---------------------------------------------------------------- reader
+
+def parse(text: str) -> list[dict]:
+    """Cases of a reference file: dicts with name, stages (list of dicts with
+    method, h, lambda1, lambda2, mu, alpha, theta), timestamps (bool), and
+    columns dt, y, out (K+1 lists).  Raises ValueError on a malformed file."""
+    cases, cur, lineno = [], None, 0
+
+    def fail(msg):
+        raise ValueError(f"line {lineno}: {msg}")
+
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        tok = line.split()
+        if tok[0] == "case":
+            if cur is not None:
+                fail("case inside a case")
+            if len(tok) != 8 or tok[2::2] != ["stages", "samples", "timestamps"]:
+                fail(f"bad case header {line!r}")
+            k, n, ts = int(tok[3]), int(tok[5]), int(tok[7])
+            if not (1 <= k <= R.MAX_STAGES and n >= 0 and ts in (0, 1)):
+                fail(f"bad case header {line!r}")
+            cur = dict(name=tok[1], k=k, n=n, timestamps=bool(ts), stages=[], dt=[], y=[],
+                       out=[[] for _ in range(k + 1)])
+        elif tok[0] == "stage":
+            if cur is None or len(cur["stages"]) == cur["k"] or cur["y"] or len(tok) != 8:
+                fail(f"unexpected stage line {line!r}")
+            if tok[1] not in R.METHODS:
+                fail(f"unknown method {tok[1]!r}")
+            vals = [float(v) for v in tok[2:]]
+            cur["stages"].append(dict(method=tok[1], **dict(zip(
+                ("h", "lambda1", "lambda2", "mu", "alpha", "theta"), vals))))
+        elif tok[0] == "end":
+            if cur is None or len(cur["y"]) != cur["n"] or len(cur["stages"]) != cur["k"]:
+                fail("unexpected end (wrong sample or stage count)")
+            del cur["k"], cur["n"]
+            cases.append(cur)
+            cur = None
+        else:
+            if cur is None or len(cur["stages"]) != cur["k"] or len(tok) != cur["k"] + 3:
+                fail(f"unexpected sample line {line!r}")
+            vals = [float(v) for v in tok]
+            cur["dt"].append(vals[0])
+            cur["y"].append(vals[1])
+            for col, v in zip(cur["out"], vals[2:]):
+                col.append(v)
+    if cur is not None:
+        raise ValueError(f"case {cur['name']} has no end")
+    return cases
 
 
 # ---------------------------------------------------------------- writer

@@ -1,1 +1,36 @@
-# C tests: added below
+# C tests of the core (ctest). Each test is one module's file.
+set(HOMODIFF_TESTS
+  test_explicit
+  test_implicit
+  test_semi_implicit
+  test_projector
+  test_cascade
+  test_errors
+  test_properties
+  test_vectors)
+set(HOMODIFF_VECTORS "${CMAKE_CURRENT_SOURCE_DIR}/../../tests/vectors/reference.txt"
+    CACHE FILEPATH "Reference vectors written by tests/vectors/generate.py")
+foreach(t IN LISTS HOMODIFF_TESTS)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${t}.c")
+    add_executable(${t} ${t}.c)
+    target_link_libraries(${t} PRIVATE homodiff::core)
+    target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                            ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+    set_target_properties(${t} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                                          C_EXTENSIONS OFF)
+    if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+      target_compile_options(${t} PRIVATE ${HOMODIFF_WARNINGS})
+    endif()
+    add_test(NAME ${t} COMMAND ${t})
+  endif()
+endforeach()
+if(TARGET test_vectors)
+  set_tests_properties(test_vectors PROPERTIES ENVIRONMENT "HOMODIFF_VECTORS=${HOMODIFF_VECTORS}")
+endif()
+
+if(HOMODIFF_FUZZ)
+  add_executable(fuzz_core fuzz_core.c)
+  target_link_libraries(fuzz_core PRIVATE homodiff::core)
+  target_compile_options(fuzz_core PRIVATE -fsanitize=fuzzer,address,undefined ${HOMODIFF_WARNINGS})
+  target_link_options(fuzz_core PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()

@@ -47,6 +47,10 @@ __all__ = ["sse", "rmse", "max_error", "noise_std", "best_lag",
 # step (1e9 times this) away, so it is never included by mistake.
 _TIME_TOL_STEPS = 1e-9
 _NAN_POLICIES = ("raise", "omit", "propagate")
+# Correlations equal in exact arithmetic (periodic signals, one per period)
+# differ by rounding, ~n·eps ≲ 1e-10 for n up to 1e6; distinct peaks of real
+# signals differ by far more.
+_LAG_TIE_TOL = 1e-9
 
 
 # ----------------------------------------------------------------- helpers
@@ -342,7 +346,9 @@ def best_lag(est, ref, *, h=None, max_lag=None, axis=-1, subsample=False):
     cumulative sums). Normalising by each lag's own overlap removes the bias
     of the raw cross-correlation towards lag 0. The lag of the largest
     (positive) correlation is returned: positive means ``est`` lags behind
-    ``ref`` (``est_k ≈ ref_{k−L}``).
+    ``ref`` (``est_k ≈ ref_{k−L}``). Ties (a periodic signal, equally
+    correlated at every period) go to the smallest ``|L|``; for noisy
+    periodic signals keep ``max_lag`` below half a period.
 
     Parameters
     ----------
@@ -438,7 +444,11 @@ def best_lag(est, ref, *, h=None, max_lag=None, axis=-1, subsample=False):
     bad = ~np.isfinite(corr).any(axis=-1)
     if bad.any():
         raise ValueError("est, ref: a channel is constant over every overlap; its lag is undefined")
-    j = np.argmax(corr, axis=-1)
+    # Ties (a periodic signal correlates equally at every period): the
+    # smallest |lag| among the lags within _LAG_TIE_TOL of the best.
+    best = corr.max(axis=-1, keepdims=True)
+    near = corr >= best - _LAG_TIE_TOL
+    j = np.argmin(np.where(near, np.abs(lags), np.iinfo(np.int64).max), axis=-1)
     lag = lags[j].astype(np.float64)
     if subsample:
         rows = np.arange(corr.shape[0])

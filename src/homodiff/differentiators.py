@@ -271,9 +271,10 @@ class State:
     stages : tuple of StageParams
         One per stage (one for a differentiator).
     h : float
-        Nominal sampling period (with timestamps: the first call's median
-        period); used for the first period of a timestamped call that follows
-        a call without timestamps.
+        Nominal sampling period of the calls without timestamps (``h=`` or a
+        streaming object); NaN for a state that has only seen timestamps.
+        It gives the first period of a timestamped call that follows a call
+        without timestamps.
     channel_shape : tuple of int
         ``()`` for one signal.
     z1, z2 : ndarray of float64
@@ -318,7 +319,10 @@ class State:
         chan = tuple(int(c) for c in self.channel_shape)
         object.__setattr__(self, "stages", stages)
         object.__setattr__(self, "channel_shape", chan)
-        object.__setattr__(self, "h", _check_h(self.h))
+        hv = _real("h", self.h)
+        if not (math.isnan(hv) or (math.isfinite(hv) and hv > 0.0)):
+            raise ValueError(f"state h must be in (0, inf) or NaN, got {self.h!r}")
+        object.__setattr__(self, "h", hv)
         object.__setattr__(self, "t_last", float(self.t_last))
         shape = self.array_shape
         for name in _ARRAY_FIELDS:
@@ -561,8 +565,14 @@ def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int
     return y2, ax, chan, n
 
 
-def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, float]:
-    """Timestamps -> (period of each sample, nominal h for init, last timestamp)."""
+# The C init needs a valid h; with timestamps the only step that reads it is
+# the start step of a fresh channel, where e = 0 makes it a no-op (homodiff.h:
+# the period of the first sample is ignored).
+_H_UNREAD = 1.0
+
+
+def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, float, float]:
+    """Timestamps -> (period of each sample, state h, h for the C init, last timestamp)."""
     tt = np.asarray(t)
     if tt.dtype == np.bool_ or not (np.issubdtype(tt.dtype, np.floating)
                                     or np.issubdtype(tt.dtype, np.integer)):
@@ -581,12 +591,8 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
         i = int(bad[0]) + 1
         raise ValueError(f"t must be strictly increasing: t[{i}] = {tt[i]!r} <= "
                          f"t[{i - 1}] = {tt[i - 1]!r} (first bad index {i})")
-    if state is not None:
-        h0 = state.h
-    elif d.size:
-        h0 = float(np.median(d))
-    else:
-        h0 = 1.0  # never read: the first period of a fresh state is ignored
+    h_state = state.h if state is not None else math.nan
+    h_c = h_state if math.isfinite(h_state) else _H_UNREAD
     dt = np.empty(n, dtype=np.float64)
     dt[1:] = d
     if n:
@@ -597,12 +603,16 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
                                  f"after the state's last timestamp {state.t_last!r} "
                                  "(first bad index 0)")
             dt[0] = first
+        elif state is not None and bool(np.any(state.started)):
+            # a state from a call without timestamps continues at its period
+            if not math.isfinite(state.h):
+                raise ValueError("state has neither a last timestamp (t_last) nor a nominal "
+                                 "period (h): cannot tell the period of t[0]")
+            dt[0] = state.h
         else:
-            # a fresh state ignores it; a state from a call without timestamps
-            # continues at its nominal period
-            dt[0] = h0
+            dt[0] = h_c  # ignored by a fresh state
     t_last = float(tt[-1]) if n else (state.t_last if state is not None else math.nan)
-    return dt, h0, t_last
+    return dt, h_state, h_c, t_last
 
 
 def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
@@ -620,7 +630,7 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
         t_last = (st.t_last if n == 0 else math.nan) if st is not None else math.nan
     else:
         st0 = state if isinstance(state, State) else None
-        dt, hv, t_last = _periods(t, n, st0)
+        dt, h_state, hv, t_last = _periods(t, n, st0)
         stages = make_stages(hv)
         st = _check_state(state, kind, stages, chan)
     bank = _new_bank(kind, stages, hv, y2.shape[0])
@@ -631,7 +641,7 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
         bank.process(y2, out)
     else:
         bank.process_dt(y2, dt, out)
-    new_state = _dump(bank, kind, stages, hv, chan, t_last)
+    new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last)
     derivs = tuple(np.moveaxis(out[j].reshape(chan + (n,)), -1, ax) for j in range(out.shape[0]))
     return DiffResult(position=derivs[0], velocity=derivs[1],
                       acceleration=derivs[2] if len(derivs) > 2 else None,

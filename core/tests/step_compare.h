@@ -21,6 +21,7 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
     hd_diff_f64 d;
     size_t i;
     long bad = 0;
+    unsigned long long in1 = 0, in12 = 0;
     hd_status st = hd_diff_f64_init(&d, p);
     CHECK(st == HD_OK, "%s: init %s", what, hd_strerror(st));
     if (st != HD_OK)
@@ -38,6 +39,8 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
             h = p->h;
         }
         r = ref_step(p, r, y[i], h);
+        in1 += (unsigned long long)(r.in1 != 0);
+        in12 += (unsigned long long)(r.in1 && r.in2);
         st = dt ? hd_diff_f64_step_dt(&d, y[i], dt[i], &z1, &z2) : hd_diff_f64_step(&d, y[i], &z1, &z2);
         if (st != HD_OK || !hd_close(z1, r.z1, TOL_STEP) || !hd_close(z2, r.z2, TOL_STEP) ||
             !hd_close(d.eps, r.eps, TOL_STEP)) {
@@ -50,6 +53,19 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
     }
     CHECK(bad == 0, "%s: %ld of %zu steps differ from the transcription", what, bad, n);
     CHECK(d.diag.saturated == 0, "%s: unexpected saturation", what);
+    CHECK(d.diag.steps == n && d.diag.rejected == 0, "%s: steps %llu", what,
+          (unsigned long long)d.diag.steps);
+    /* the counters follow the transcription's inside_1 / inside_2 (1 step of
+     * slack each: a borderline test may round the other way) */
+    if (hd_method_has_projector(p->method)) {
+        CHECK(d.diag.inside_sd + 1 >= in1 && d.diag.inside_sd <= in1 + 1,
+              "%s: inside_sd %llu vs %llu", what, (unsigned long long)d.diag.inside_sd, in1);
+        CHECK(d.diag.inside_sd2 + 1 >= in12 && d.diag.inside_sd2 <= in12 + 1,
+              "%s: inside_sd2 %llu vs %llu", what, (unsigned long long)d.diag.inside_sd2, in12);
+    } else {
+        CHECK(d.diag.inside_sd == 0 && d.diag.inside_sd2 == 0, "%s: counters of a method "
+              "without projector", what);
+    }
     return (long)n;
 }
 

@@ -584,13 +584,13 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
     bad = np.flatnonzero(~np.isfinite(tt))
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"t must be finite: t[{i}] = {tt[i]!r} (first bad index {i})")
+        raise ValueError(f"t must be finite: t[{i}] = {float(tt[i])!r} (first bad index {i})")
     d = np.diff(tt)
     bad = np.flatnonzero(~(d > 0))
     if bad.size:
         i = int(bad[0]) + 1
-        raise ValueError(f"t must be strictly increasing: t[{i}] = {tt[i]!r} <= "
-                         f"t[{i - 1}] = {tt[i - 1]!r} (first bad index {i})")
+        raise ValueError(f"t must be strictly increasing: t[{i}] = {float(tt[i])!r} <= "
+                         f"t[{i - 1}] = {float(tt[i - 1])!r} (first bad index {i})")
     h_state = state.h if state is not None else math.nan
     h_c = h_state if math.isfinite(h_state) else _H_UNREAD
     dt = np.empty(n, dtype=np.float64)
@@ -599,7 +599,7 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
         if state is not None and math.isfinite(state.t_last):
             first = tt[0] - state.t_last
             if not first > 0:
-                raise ValueError(f"t must be strictly increasing: t[0] = {tt[0]!r} is not "
+                raise ValueError(f"t must be strictly increasing: t[0] = {float(tt[0])!r} is not "
                                  f"after the state's last timestamp {state.t_last!r} "
                                  "(first bad index 0)")
             dt[0] = first

@@ -141,6 +141,7 @@ def backward_difference(y, h=None, *, t=None, axis=-1):
     """
     y = _signal(y)
     ax = _axis(axis, y.ndim)
+    shape = y.shape
     y = np.moveaxis(y, ax, -1)
     n = y.shape[-1]
     if n < 1:
@@ -155,7 +156,7 @@ def backward_difference(y, h=None, *, t=None, axis=-1):
             if tt.shape[0] != n:
                 raise ValueError(f"t: must have {n} samples (the length of y along axis), got {tt.shape[0]}")
         else:
-            if tt.shape != tuple(np.moveaxis(np.empty(y.shape), -1, ax).shape):
+            if tt.shape != shape:
                 raise ValueError(f"t: must have shape ({n},) or the shape of y, got {tt.shape}")
             tt = np.moveaxis(tt, ax, -1)
         if not np.all(np.isfinite(tt)):
@@ -428,7 +429,7 @@ def _lti_scan(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     d = 1
     m = B.shape[0]
     while d < m:
-        B[d:] = B[d:] + np.einsum("ij,njc->nic", Ad, B[:-d])
+        B[d:] += np.matmul(Ad, B[:-d])            # temporary first: reads the old B
         Ad = Ad @ Ad
         d *= 2
     return B
@@ -441,7 +442,7 @@ def kalman_derivative(y, h, *, model="cv", q, r, axis=-1, x0=None, P0=None, stea
     acceleration of spectral density ``q``) or ``x = (p, v, a)``
     (``model='ca'``: constant acceleration, white-noise jerk of density
     ``q``), discretised exactly over ``h`` (see ``_kalman_model``); measurement
-    ``y_k = p_k + v_k`` with variance ``r``. Each step (methods.md time
+    ``y_k = p_k + η_k``, ``η_k`` white with variance ``r``. Each step (methods.md time
     convention: the estimate at ``t_k`` uses ``y_k``):
 
     .. math::

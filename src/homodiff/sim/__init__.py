@@ -4,6 +4,6 @@
 - ``homodiff.sim.pneumatic``: the electro-pneumatic actuator ([P] §V, eq. 14).
 """
 
-from . import craft  # noqa: F401
+from . import craft, pneumatic  # noqa: F401
 
-__all__ = ["craft"]
+__all__ = ["craft", "pneumatic"]

@@ -20,7 +20,7 @@ def shifted(t0):
 @pytest.fixture(scope="module")
 def fine():
     p = C.CraftParameters(h=1e-4)
-    return C.simulate(1.0, params=p, trajectory=shifted(20.0), seed=0)
+    return C.simulate(1.0, params=p, trajectory=shifted(14.0), seed=0)
 
 
 @pytest.fixture(scope="module")

@@ -279,52 +279,66 @@ def distribute_tensions(W: np.ndarray, wrench: np.ndarray, t_min: float, t_max: 
 
 # ------------------------------------------------------------- trajectory
 
-# Default scenario: rest, then each DoF moves as a sum of two sines under a
-# smooth (quintic) amplitude ramp, and the motion stops abruptly at t_stop
-# (a velocity discontinuity, as in [M] §5.5 "the velocity discontinuity at
-# 60 s"), then rest again. Amplitudes in m and rad, frequencies in Hz.
-_MOTION = (  # (amp1, f1, amp2, f2) per DoF x, y, z, roll, pitch, yaw
-    (0.60, 0.05, 0.15, 0.21),
-    (0.45, 0.07, 0.10, 0.17),
-    (0.25, 0.11, 0.05, 0.29),
-    (0.04, 0.09, 0.01, 0.23),
-    (0.04, 0.13, 0.01, 0.19),
-    (0.08, 0.06, 0.02, 0.25),
+# Default scenario ([M] §5.5: several motions, common window 29-31 s, "the
+# velocity discontinuity at 60 s", the motion being polynomial before and
+# constant after). Poses (x, y, z [m], roll, pitch, yaw [rad]):
+_POSES = (
+    (2.0, 1.75, 1.2, 0.0, 0.0, 0.0),        # home
+    (2.8, 1.75, 1.2, 0.0, 0.0, 0.0),        # motion 1: along x
+    (2.4, 2.4, 0.9, 0.05, -0.04, 0.12),     # motion 2: all six DoF
+    (1.4, 1.3, 1.4, -0.03, 0.03, -0.05),    # motion 3: slow pass, abrupt stop
 )
+# (start, end) of the rest-to-rest motions 1 and 2 (quintic, minimum jerk);
+# motion 3 ramps its speed up over [22, 25] s (quintic), cruises, and stops
+# at once at 60 s (velocity jump, acceleration a Dirac: an event).
+_MOVES = ((2.0, 10.0), (12.0, 20.0))
+_PASS = (22.0, 25.0, 60.0)
 
 
-def default_trajectory(t: np.ndarray, home=(2.0, 1.75, 1.2), *, t_on: float = 2.0,
-                       t_ramp: float = 4.0, t_stop: float = 60.0, scale: float = 1.0):
+def _quintic(u):
+    """s, ds/du, d2s/du2 of s = 10u^3 - 15u^4 + 6u^5 on [0, 1] (clipped)."""
+    u = np.clip(u, 0.0, 1.0)
+    return (u ** 3 * (10 - 15 * u + 6 * u * u), 30 * u * u * (1 - u) ** 2,
+            60 * u * (1 - u) * (1 - 2 * u))
+
+
+def default_trajectory(t: np.ndarray, home=None):
     """Pose (n, 6) = (x, y, z, roll, pitch, yaw), and its exact first and
-    second time derivatives, of the default scenario at times ``t``."""
+    second time derivatives, of the default scenario at times ``t``: rest;
+    motion 1 (2-10 s, along x); rest; motion 2 (12-20 s, all DoF); rest;
+    motion 3 (from 22 s: speed ramp to 25 s, constant-speed pass through the
+    29-31 s window, abrupt stop at 60 s); rest. ``home`` shifts the
+    translations (default the first pose)."""
     t = np.asarray(t, float)
-    u = np.clip((t - t_on) / t_ramp, 0.0, 1.0)
-    e = u ** 3 * (10 - 15 * u + 6 * u * u)                 # quintic smoothstep
-    inside = (t > t_on) & (t < t_on + t_ramp)
-    de = np.where(inside, 30 * u ** 2 * (1 - u) ** 2 / t_ramp, 0.0)
-    dde = np.where(inside, 60 * u * (1 - u) * (1 - 2 * u) / t_ramp ** 2, 0.0)
-    tm = np.minimum(t, t_stop) - t_on
-    moving = (t > t_on) & (t < t_stop)
-    pos = np.zeros((t.size, 6))
-    vel = np.zeros_like(pos)
-    acc = np.zeros_like(pos)
-    for k, (a1, f1, a2, f2) in enumerate(_MOTION):
-        w1, w2 = 2 * np.pi * f1, 2 * np.pi * f2
-        f = scale * (a1 * np.sin(w1 * tm) + a2 * np.sin(w2 * tm))
-        df = scale * (a1 * w1 * np.cos(w1 * tm) + a2 * w2 * np.cos(w2 * tm))
-        ddf = -scale * (a1 * w1 ** 2 * np.sin(w1 * tm) + a2 * w2 ** 2 * np.sin(w2 * tm))
-        pos[:, k] = e * f
-        vel[:, k] = np.where(moving, de * f + e * df, 0.0)
-        acc[:, k] = np.where(moving, dde * f + 2 * de * df + e * ddf, 0.0)
-    # hold the pose reached at t_stop afterwards
-    if np.any(t >= t_stop):
-        us = min(max((t_stop - t_on) / t_ramp, 0.0), 1.0)
-        es = us ** 3 * (10 - 15 * us + 6 * us * us)
-        ts = t_stop - t_on
-        for k, (a1, f1, a2, f2) in enumerate(_MOTION):
-            w1, w2 = 2 * np.pi * f1, 2 * np.pi * f2
-            pos[t >= t_stop, k] = es * scale * (a1 * np.sin(w1 * ts) + a2 * np.sin(w2 * ts))
-    pos[:, :3] += np.asarray(home, float)
+    P = np.array(_POSES)
+    if home is not None:
+        P[:, :3] += np.asarray(home, float) - P[0, :3]
+    pos = np.broadcast_to(P[0], (t.size, 6)).copy()
+    vel = np.zeros((t.size, 6))
+    acc = np.zeros((t.size, 6))
+    for k, (t0, t1) in enumerate(_MOVES):
+        T = t1 - t0
+        s, ds, dds = _quintic((t - t0) / T)
+        on = t > t0
+        D = P[k + 1] - P[k]
+        pos[on] = P[k] + s[on, None] * D
+        mv = on & (t < t1)
+        vel[mv] = (ds[mv] / T)[:, None] * D
+        acc[mv] = (dds[mv] / T ** 2)[:, None] * D
+    t0, t1, t2 = _PASS
+    Tr = t1 - t0
+    vc = 1.0 / (Tr / 2 + (t2 - t1))               # path speed: s(t2) = 1
+    u = np.clip((t - t0) / Tr, 0.0, 1.0)
+    ramp_int = Tr * (2.5 * u ** 4 - 3 * u ** 5 + u ** 6)     # integral of the quintic
+    s = vc * np.where(t < t1, ramp_int, Tr / 2 + np.minimum(t, t2) - t1)
+    q, dq, _ = _quintic(u)
+    ds = np.where(t < t2, vc * q, 0.0)
+    dds = np.where(t < t1, vc * dq / Tr, 0.0)
+    on = t > t0
+    D = P[3] - P[2]
+    pos[on] = P[2] + s[on, None] * D
+    vel[on] = ds[on, None] * D
+    acc[on] = dds[on, None] * D
     return pos, vel, acc
 
 
@@ -376,7 +390,7 @@ def simulate(duration: float = 70.0, *, params: CraftParameters | None = None, s
              layout: tuple | None = None, tension_every: int = 1) -> CraftRecording:
     """Runs the bench: ``trajectory(t) -> (pose, pose_dot, pose_ddot)`` with
     pose = (x, y, z, roll, pitch, yaw) of shape (n, 6) (default:
-    ``default_trajectory``, stop at 60 s); ``external(t) -> w_e`` (n, 6),
+    ``default_trajectory``: three motions, abrupt stop at 60 s); ``external(t) -> w_e`` (n, 6),
     default none. Tensions are distributed every ``tension_every`` samples
     (the motor angles do not depend on them; others are NaN and counted
     feasible only where computed). ``seed`` drives the encoder noise."""
@@ -393,7 +407,7 @@ def simulate(duration: float = 70.0, *, params: CraftParameters | None = None, s
     t = params.h * np.arange(n)
     if trajectory is None:
         pose, dpose, ddpose = default_trajectory(t, params.home)
-        events = (60.0,) if duration >= 60.0 else ()
+        events = (_PASS[2],) if duration >= _PASS[2] else ()
     else:
         pose, dpose, ddpose = (np.asarray(x, float) for x in trajectory(t))
         events = ()

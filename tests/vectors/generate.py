@@ -335,6 +335,8 @@ def _alt_kernel(p, z1, z2, eps, y, h, margins):
         return z1 + h * (z2 + k1 * e / pw), z2 + h * k2 * e / (pw * pw), eps
     if m == "sidl":
         b = y - z1 - h * z2
+        if eps == 0.0 and a != 1.0:  # the fixed point, written as the BD step
+            return y, z2 + b / h, 0.0
         pw = abs(eps) ** (1.0 - a)
         d = pw * pw + h * k1 * pw + h * h * k2
         ep = b * (pw * pw) / d
@@ -373,12 +375,15 @@ def _alt_kernel(p, z1, z2, eps, y, h, margins):
     return z1n, z2n, eps
 
 
-def _run_alt(stages, y, dt, margins):
-    """run_cascade with the alternative kernel (same rejection rule)."""
+def _run_alt(stages, y, dt, margins, state=None):
+    """run_cascade with the alternative kernel (same rejection rule);
+    state: optional (z1, z2, eps) start of a single differentiator."""
     def alt(p, z1, z2, eps, yy, h):
         return (*_alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
 
     c = R.Cascade(stages, kernel=alt)
+    if state is not None:
+        c.stages[0].set_state(*state)
     outs = [[] for _ in range(len(c.stages) + 1)]
     for i, yi in enumerate(y):
         for lst, v in zip(outs, c.step(yi, None if dt is None else dt[i])):

@@ -3,6 +3,7 @@
 #ifndef HD_TEST_H
 #define HD_TEST_H
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -75,16 +76,27 @@ static inline hd_params_f64 hd_p64(hd_method m, double h, double l1, double l2, 
     return p;
 }
 
+/* double -> float without the undefined behaviour of an out-of-range
+ * conversion: beyond the float range gives +-inf. */
+static inline float hd_f32(double x)
+{
+    if (x > FLT_MAX)
+        return HUGE_VALF;
+    if (x < -FLT_MAX)
+        return -HUGE_VALF;
+    return (float)x;
+}
+
 static inline hd_params_f32 hd_p32(const hd_params_f64 *q)
 {
     hd_params_f32 p;
     p.method = q->method;
-    p.h = (float)q->h;
-    p.lambda1 = (float)q->lambda1;
-    p.lambda2 = (float)q->lambda2;
-    p.mu = (float)q->mu;
-    p.alpha = (float)q->alpha;
-    p.theta = (float)q->theta;
+    p.h = hd_f32(q->h);
+    p.lambda1 = hd_f32(q->lambda1);
+    p.lambda2 = hd_f32(q->lambda2);
+    p.mu = hd_f32(q->mu);
+    p.alpha = hd_f32(q->alpha);
+    p.theta = hd_f32(q->theta);
     return p;
 }
 

@@ -90,7 +90,7 @@ static void test_extremes(hd_method m)
         for (k = 0; k < 300; ++k) {
             double y = ys[(k * 7 + i) % 10] * (hd_uniform() < 0.5 ? 1 : hd_uniform());
             hd_diff_f64_step_dt(&d, y, hs[(k + i) % 5] * (1 + hd_uniform()), NULL, NULL);
-            hd_diff_f32_step(&f, (float)y, NULL, NULL);
+            hd_diff_f32_step(&f, hd_f32(y), NULL, NULL);
             ok &= isfinite(d.z1) && isfinite(d.z2) && isfinite(d.eps) && isfinite(d.gap);
             ok32 &= isfinite(f.z1) && isfinite(f.z2) && isfinite(f.eps);
         }

@@ -1,0 +1,224 @@
+/*
+ * libFuzzer target of the core: random parameters (valid ranges including
+ * their extremes, and raw bit patterns that init must refuse without
+ * touching the state), random samples (finite, NaN, inf, huge, tiny, raw
+ * bits), random periods (valid, zero, negative, NaN, inf, huge, tiny), both
+ * flavours, single differentiators and cascades. Asserts after every call:
+ * the state stays finite, rejected calls leave the estimate untouched and
+ * output the prediction, the counters add up.
+ *
+ *   clang -fsanitize=fuzzer,address,undefined (core/run-tests.sh builds it)
+ */
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "homodiff/homodiff.h"
+
+typedef struct rd {
+    const uint8_t *p;
+    size_t n;
+} rd;
+
+static uint8_t u8(rd *r)
+{
+    uint8_t v = 0;
+    if (r->n) {
+        v = *r->p++;
+        r->n--;
+    }
+    return v;
+}
+
+static uint64_t u64(rd *r)
+{
+    uint64_t v = 0;
+    int i;
+    for (i = 0; i < 8; ++i)
+        v = (v << 8) | u8(r);
+    return v;
+}
+
+static double unit(rd *r) { return (double)(u64(r) >> 11) * (1.0 / 9007199254740992.0); }
+
+static double raw64(rd *r)
+{
+    uint64_t b = u64(r);
+    double d;
+    memcpy(&d, &b, sizeof d);
+    return d;
+}
+
+/* A positive parameter: typical, log-uniform over the whole range, or an
+ * extreme; top == the flavour's largest finite value. */
+static double positive(rd *r, double top, double bottom)
+{
+    switch (u8(r) % 6) {
+    case 0: return exp(log(bottom) + (log(top) - log(bottom)) * unit(r)) * (1 - 1e-15);
+    case 1: return top;
+    case 2: return bottom;
+    case 3: return 1.0;
+    default: return pow(10.0, -4.0 + 8.0 * unit(r));
+    }
+}
+
+static double alpha_of(rd *r)
+{
+    switch (u8(r) % 6) {
+    case 0: return 0.5;
+    case 1: return 1.0;
+    case 2: return 0.5 + 1e-7 * unit(r);
+    case 3: return 1.0 - 1e-7 * unit(r);
+    default: return 0.5 + 0.5 * unit(r);
+    }
+}
+
+static double theta_of(rd *r)
+{
+    switch (u8(r) % 4) {
+    case 0: return 0.0;
+    case 1: return 0.9999999 + 1e-8 * unit(r);
+    default: return 0.999 * unit(r);
+    }
+}
+
+static double sample(rd *r, double top)
+{
+    switch (u8(r) % 10) {
+    case 0: return (double)NAN;
+    case 1: return HUGE_VAL;
+    case 2: return -HUGE_VAL;
+    case 3: return (u8(r) & 1 ? 1 : -1) * top * unit(r);
+    case 4: return (u8(r) & 1 ? 1 : -1) * 1e-30 * unit(r);
+    case 5: {
+        return raw64(r);
+    }
+    default: return 10.0 * (unit(r) - 0.5);
+    }
+}
+
+static double period(rd *r, double h, double top)
+{
+    switch (u8(r) % 10) {
+    case 0: return 0.0;
+    case 1: return -h;
+    case 2: return (double)NAN;
+    case 3: return HUGE_VAL;
+    case 4: return top;
+    case 5: return h * 1e-20;
+    default: return h * (0.5 + unit(r));
+    }
+}
+
+/* Finite values beyond the flavour's range are clamped to it before the
+ * conversion (an out-of-range double -> float conversion is undefined). */
+static double fit(double v, double top)
+{
+    if (isfinite(v) && fabs(v) > top)
+        return v > 0 ? top : -top;
+    return v;
+}
+
+#define REQUIRE(c)     \
+    do {               \
+        if (!(c))      \
+            abort();   \
+    } while (0)
+
+/* The fuzzing body for one flavour, written once as a template. */
+#define FUZZ_FLAVOUR(T, S, TMAX, TMIN)                                                          \
+    static void fuzz_##S(rd *r)                                                                 \
+    {                                                                                           \
+        hd_params_##S ps[HD_CASCADE_MAX_STAGES];                                                \
+        hd_cascade_##S c, before;                                                               \
+        unsigned k = 1 + u8(r) % HD_CASCADE_MAX_STAGES, j;                                      \
+        int use_cascade = u8(r) & 1, steps = 0;                                                 \
+        uint64_t calls = 0;                                                                     \
+        double h = fit(positive(r, TMAX, TMIN), TMAX);                                                     \
+        for (j = 0; j < k; ++j) {                                                               \
+            ps[j].method = (hd_method)(u8(r) % HD_METHOD_COUNT);                                \
+            ps[j].h = (T)h;                                                                     \
+            ps[j].lambda1 = (T)fit(positive(r, TMAX, TMIN), TMAX);                                         \
+            ps[j].lambda2 = (T)fit(positive(r, TMAX, TMIN), TMAX);                                         \
+            ps[j].mu = (T)fit(positive(r, TMAX, TMIN), TMAX);                                              \
+            ps[j].alpha = (T)alpha_of(r);                                                       \
+            ps[j].theta = (T)theta_of(r);                                                       \
+            if (ps[j].alpha < (T)0.5) ps[j].alpha = (T)0.5;                                     \
+            if (ps[j].theta >= (T)1) ps[j].theta = 0;                                           \
+        }                                                                                       \
+        if (!use_cascade)                                                                       \
+            k = 1;                                                                              \
+        /* a raw-bits parameter: init either accepts or refuses untouched */                    \
+        if (u8(r) % 4 == 0) {                                                                   \
+            hd_params_##S bad = ps[0];                                                          \
+            double v = raw64(r);                                                                \
+            hd_status st;                                                                       \
+            T tv = (T)fit(v, TMAX);                            \
+            switch (u8(r) % 6) {                                                                \
+            case 0: bad.h = tv; break;                                                          \
+            case 1: bad.lambda1 = tv; break;                                                    \
+            case 2: bad.lambda2 = tv; break;                                                    \
+            case 3: bad.mu = tv; break;                                                         \
+            case 4: bad.alpha = tv; break;                                                      \
+            default: bad.theta = tv; break;                                                     \
+            }                                                                                   \
+            memset(&c, 0x3C, sizeof c);                                                         \
+            before = c;                                                                         \
+            st = hd_cascade_##S##_init(&c, &bad, 1);                                            \
+            REQUIRE(st == HD_OK || (st < 0 && memcmp(&c, &before, sizeof c) == 0));             \
+        }                                                                                       \
+        REQUIRE(hd_cascade_##S##_init(&c, ps, k) == HD_OK);                                     \
+        while (r->n > 0 && steps < 4096) {                                                      \
+            T out[HD_CASCADE_MAX_STAGES + 1];                                                   \
+            T y = (T)fit(sample(r, TMAX), TMAX);                                                           \
+            int dt = u8(r) & 1;                                                                 \
+            T hk = (T)fit(period(r, h, TMAX), TMAX);                                                       \
+            hd_status st;                                                                       \
+            before = c;                                                                         \
+            st = dt ? hd_cascade_##S##_step_dt(&c, y, hk, out) : hd_cascade_##S##_step(&c, y, out); \
+            ++calls;                                                                            \
+            ++steps;                                                                            \
+            REQUIRE(st == HD_OK || st == HD_REJECTED_SAMPLE || st == HD_REJECTED_PERIOD);       \
+            for (j = 0; j < k; ++j) {                                                           \
+                const hd_diff_##S *d = &c.stage[j], *b = &before.stage[j];                      \
+                REQUIRE(isfinite(d->z1) && isfinite(d->z2) && isfinite(d->eps));                \
+                REQUIRE(isfinite(d->gap) && d->gap >= 0);                                       \
+                REQUIRE(d->diag.steps + d->diag.rejected == calls);                             \
+                REQUIRE(d->diag.inside_sd2 <= d->diag.inside_sd);                               \
+                REQUIRE(d->diag.inside_sd <= d->diag.steps);                                    \
+                REQUIRE(d->diag.saturated <= d->diag.steps);                                    \
+                REQUIRE(hd_method_has_projector(d->p.method) || d->diag.inside_sd == 0);        \
+                if (st != HD_OK) {                                                              \
+                    REQUIRE(memcmp(&d->z1, &b->z1, sizeof d->z1) == 0);                         \
+                    REQUIRE(memcmp(&d->z2, &b->z2, sizeof d->z2) == 0);                         \
+                    REQUIRE(memcmp(&d->eps, &b->eps, sizeof d->eps) == 0);                      \
+                    REQUIRE(d->diag.rejected == b->diag.rejected + 1);                          \
+                    REQUIRE(b->started ? out[j + 1] == d->z2 : isnan(out[j + 1]));              \
+                } else {                                                                        \
+                    REQUIRE(d->started && d->gap == 0 && isfinite(out[j + 1]));                 \
+                }                                                                               \
+            }                                                                                   \
+            if (st == HD_OK && c.stage[0].p.method == HD_METHOD_BD)                             \
+                REQUIRE(out[0] == y);                                                           \
+        }                                                                                       \
+        REQUIRE(hd_cascade_##S##_reset(&c) == HD_OK && !c.stage[0].started);                    \
+    }
+
+FUZZ_FLAVOUR(double, f64, DBL_MAX, DBL_MIN)
+FUZZ_FLAVOUR(float, f32, FLT_MAX, FLT_MIN)
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    rd r;
+    r.p = data;
+    r.n = size;
+    if (u8(&r) & 1)
+        fuzz_f32(&r);
+    else
+        fuzz_f64(&r);
+    return 0;
+}

@@ -24,7 +24,7 @@ if command -v ninja >/dev/null 2>&1; then GEN=(-G Ninja); fi
 stage() { printf '\n== core: %s\n' "$*"; }
 
 run_ctest() { # build dir
-  ctest --test-dir "$1" --output-on-failure -j "$JOBS" 2>&1 | tee "$1/ctest.log"
+  (cd "$1" && ctest --output-on-failure -j "$JOBS") 2>&1 | tee "$1/ctest.log"
   return "${PIPESTATUS[0]}"
 }
 

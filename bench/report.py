@@ -1,0 +1,313 @@
+"""Markdown report (docs/benchmarks.md) from the JSON of one run."""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from pathlib import Path
+
+from .stats import fmt, num
+
+NOTES = Path(__file__).resolve().parent / "notes.md"
+
+
+def _med(s):
+    return s.get("median") if isinstance(s, dict) and s.get("median") is not None else math.nan
+
+
+def _ok(flag):
+    return "yes" if flag else "**no**"
+
+
+def _table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out) + "\n"
+
+
+def _header(res):
+    m = res["machine"]
+    v = m["versions"]
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Written by `{res['command']}` on {m['date_utc']} "
+        f"({'smoke run: tiny sizes, not meaningful figures' if res['smoke'] else 'full run'}), "
+        f"in {res.get('seconds', math.nan):.0f} s.",
+        "",
+        f"- Machine: {m['cpu']}, {m['cores']} cores, {m['memory_gib']} GiB, {m['os']}"
+        " (a shared virtual machine: other jobs may run beside the benchmark).",
+        f"- Python {m['python']}; homodiff {v.get('homodiff')}, numpy {v.get('numpy')}, "
+        f"scipy {v.get('scipy')}, pynumdiff {v.get('pynumdiff') or 'not installed'}, "
+        f"derivative {v.get('derivative') or 'not installed'}; commit {m.get('git_commit')}.",
+    ]
+    if "c" in res:
+        c = res["c"]
+        lines.append(f"- C: {c['compiler']}, flags `{c['flags'].strip()}` (core and benchmark, "
+                     "no -march), clock_gettime(CLOCK_MONOTONIC).")
+    pa = res.get("peers_available", {})
+    for k, v_ in pa.items():
+        if v_ != "ok":
+            lines.append(f"- Peer **{k} unavailable**: {v_}")
+    lines += ["", "Every figure is the median of the repetitions, with the interquartile range "
+              "in brackets (`median [q1–q3]`) unless said otherwise; a ratio is computed per "
+              "repetition between figures of the same run, then summarised.", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _targets(res):
+    rows = []
+    c = res.get("c")
+    if c:
+        t1 = c["targets"]["1ch_over_dependent_floor"]
+        t8 = c["targets"]["8ch_over_independent_floor"]
+        for m in c["methods"]:
+            if m["method"] in ("bd",):
+                continue
+            r1 = _med(m["ratio_1ch_over_dependent_floor"])
+            r8 = _med(m["ratio_8ch_over_independent_floor"])
+            rows.append([f"C {m['method']} {m['dtype']}: 1 channel / dependent pow floor ≤ {t1}",
+                         num(r1), _ok(r1 <= t1)])
+            rows.append([f"C {m['method']} {m['dtype']}: 8 channels / independent pow floor ≤ {t8}",
+                         num(r8), _ok(r8 <= t8)])
+        for dt in ("float64", "float32"):
+            r = _med(c["floors"][f"bd_over_stream/{dt}"])
+            rows.append([f"C bd {dt}: memory-bound (large n, / read-1-write-2 stream floor)",
+                         num(r), _ok(r <= 1.5)])
+    for b in res.get("batch", []):
+        r = _med(b["ratio_python_over_c"])
+        rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop ≤ 1.10", num(r),
+                     _ok(b["meets_target"])])
+    for p in res.get("python_loop", []):
+        if "speedup" in p:
+            rows.append([f"package batch vs pure-Python loop, {p['method']} (n={p['n']}) ≥ 100×",
+                         num(_med(p["speedup"])) + "×", _ok(p["meets_target"])])
+    g = res.get("accuracy_guard")
+    if g and "rel_err_velocity" in g[0]:
+        worst = max(max(x["rel_err_position"], x["rel_err_velocity"]) for x in g)
+        rows.append(["C core = plain-Python transcription to 1e-12 (normwise, every method)",
+                     num(worst), _ok(worst <= 1e-12)])
+    if not rows:
+        return ""
+    return "## Targets of issue 6\n\n" + _table(["target", "measured (median)", "met"], rows) + "\n"
+
+
+def _c(res):
+    c = res.get("c")
+    if not c:
+        return ""
+    out = [f"## C core\n\nEvery method through the public API (`hd_diff_*_process`, or `_step` "
+           f"per sample), {c['n']} samples per channel, {c['reps']} repetitions interleaved over "
+           "the cases. Each method runs with its seed's parameters on a recording like its seed's "
+           "(CRAFT: two sines + noise + 4096-count encoder at 1 ms; pneumatic: 0.04 sin(0.15 t) + "
+           "noise at 0.2 ms); *SD* is the share of steps inside the sliding domain (the branch the "
+           "projector takes). 8 channels: *interleaved* = samples `y[k*8+c]`, 8 states stepped side "
+           "by side inside the time loop (the core has no multi-channel kernel); *planar* = one "
+           "`process` call per channel. ns per sample and channel. Every layout's outputs were "
+           "checked bitwise against one `process` call per channel "
+           f"({'all equal' if not c['verification_failures'] else 'FAILURES'}).\n\n"]
+    rows = []
+    for m in c["methods"]:
+        L = m["layouts"]
+        sd = f"{m['share_sd']:.2f}" if m["method"] in ("sidp", "sidmp", "sihd1", "sihd2") else "–"
+        rows.append([m["method"], m["dtype"].replace("float", "f"), sd,
+                     fmt(L["process_1ch"]["ns_per_sample"]), fmt(L["step_1ch"]["ns_per_sample"]),
+                     fmt(L["interleaved_8ch"]["ns_per_sample"]), fmt(L["planar_8ch"]["ns_per_sample"]),
+                     num(_med(m["ratio_1ch_over_dependent_floor"])),
+                     num(_med(m["ratio_8ch_over_independent_floor"]))])
+    out.append(_table(["method", "type", "SD", "1 ch process", "1 ch step", "8 ch interleaved",
+                       "8 ch planar", "1 ch / dep. floor", "8 ch / indep. floor"], rows))
+    fl = c["floors"]
+    rows = []
+    names = {"pow_dependent": f"one pow per sample, dependent chain (n = {c['n']})",
+             "pow_independent": f"one pow per value, independent values (n = 8 × {c['n']})",
+             "stream_r1w2": f"memory: read 1 array, write 2 (n = {c['n_mem']})",
+             "bd_process_large": f"bd process, same n = {c['n_mem']}"}
+    for key, label in names.items():
+        rows.append([label, fmt(fl[f"{key}/float64"]), fmt(fl[f"{key}/float32"])])
+    out.append("\nFloors, measured in the same repetitions (ns per sample; pow exponent "
+               f"{c['floor_exponent']} = 1 − α of the CRAFT set):\n\n")
+    out.append(_table(["floor", "double", "float"], rows))
+    return "".join(out) + "\n"
+
+
+def _python(res):
+    out = []
+    if res.get("batch"):
+        out.append("## Python package\n\n**Batch** `homodiff.differentiate` against the C loop "
+                   "(`hd_diff_f64_process`, one subprocess per repetition, alternated with the "
+                   "Python call) on the same array; the Python figure includes allocating the "
+                   "outputs; velocities compared bitwise at 8 probe points.\n\n")
+        rows = [[b["method"], f"{b['n']:.0e}", fmt(b["c_ns_per_sample"]), fmt(b["python_ns_per_sample"]),
+                 fmt(b["ratio_python_over_c"]), "yes" if b["outputs_equal_at_probes"] else "**no**"]
+                for b in res["batch"]]
+        out.append(_table(["method", "n", "C loop ns/sample", "Python ns/sample", "Python / C",
+                           "same outputs"], rows))
+    if res.get("streaming"):
+        c_step = {}
+        for m in res.get("c", {}).get("methods", []):
+            if m["dtype"] == "float64":
+                c_step[m["method"]] = m["layouts"]["step_1ch"]["ns_per_sample"]
+        out.append("\n**Streaming**: per-call cost of `update(y)` with a Python float, one channel, "
+                   "against the C `hd_diff_f64_step` per sample:\n\n")
+        rows = [[s["method"], s["n"], fmt(s["ns_per_call"]), fmt(c_step.get(s["method"], {})),
+                 num(_med(s["ns_per_call"]) / _med(c_step[s["method"]])) if s["method"] in c_step else "n/a"]
+                for s in res["streaming"]]
+        out.append(_table(["method", "calls", "update() ns/call", "C step ns", "ratio"], rows))
+    if res.get("python_loop"):
+        out.append("\n**Pure-Python loop** of the same recursion (tests/reference_impl.py, the "
+                   "test-only transcription with the literal powers) against the package's batch "
+                   "call on the same samples:\n\n")
+        rows = []
+        for p in res["python_loop"]:
+            if "speedup" not in p:
+                rows.append([p["method"], "–", "–", p.get("skipped", ""), ""])
+                continue
+            rows.append([p["method"], p["n"], fmt(p["python_loop_ns_per_sample"]),
+                         fmt(p["package_ns_per_sample"]), fmt(p["speedup"])])
+        out.append(_table(["method", "n", "Python loop ns/sample", "package ns/sample", "speed-up"], rows))
+    g = res.get("accuracy_guard")
+    if g and "rel_err_velocity" in g[0]:
+        out.append("\n**Accuracy guard**: largest |C − transcription| / largest |transcription| over "
+                   f"{g[0]['n']} samples of each method's benchmark signal: "
+                   + ", ".join(f"{x['method']} {num(max(x['rel_err_position'], x['rel_err_velocity']), 2)}"
+                               for x in g) + ".\n")
+    return "".join(out) + ("\n" if out else "")
+
+
+def _scaling(res):
+    sc = res.get("scaling")
+    if not sc:
+        return ""
+    sizes = sorted({int(n) for r in sc for n in r["seconds"]} | {int(n) for r in sc for n in r["skipped_sizes"]})
+    out = ["## Cost as n grows (same arrays, one channel)\n\nSeconds per call (median); *slope* is "
+           "the log-log slope between the two largest sizes measured (1 = linear; above "
+           "1.2 is called faster than linear). A size is skipped when the previous one predicts "
+           "more than the per-call budget. Parameters are fixed (not tuned) here.\n\n"]
+    rows = []
+    for r in sc:
+        cells = []
+        for n in sizes:
+            s = r["seconds"].get(str(n))
+            cells.append(num(s["median"]) if s else ("skipped" if n in r["skipped_sizes"] else "–"))
+        slope = r["loglog_slope"]
+        rows.append([r["name"], "yes" if r["causal"] else "no", *cells,
+                     ("**" + num(slope, 2) + "**" if r["superlinear"] else num(slope, 2)) if slope is not None else "–",
+                     (r["error"] or "") + (" " + r["note"] if r["note"] else "")])
+    out.append(_table(["estimator", "causal", *[f"n={n:.0e}" for n in sizes], "slope", "note"], rows))
+    return "".join(out) + "\n"
+
+
+def _label(r):
+    k = r.get("params_kind")
+    if r["estimator"].startswith("homodiff "):
+        return f"{r['estimator']} ({k})"
+    return r["estimator"]
+
+
+def _accuracy(res):
+    acc = res.get("accuracy")
+    if not acc:
+        return ""
+    rows = [r for r in acc["rows"] if "rmse" in r]
+    out = [f"## Accuracy\n\nProblem set: {len(acc['problems'])} problems ({', '.join(acc['problems'])}); "
+           f"measurement through an encoder ({acc['encoder']['counts_per_rev']} counts/rev, gear "
+           f"ratio {acc['encoder']['gear_ratio']}) after white noise of the given sigma (rad). "
+           f"Tuned parameters come from noise seed {acc['tune_seed']}; figures are medians over "
+           f"seeds {acc['eval_seeds']} (spread min–max in the JSON). Metrics over "
+           f"[t0 + {acc['skip_start_s']} s, t_end − {acc['skip_end_s']} s]. *Lag*: the delay "
+           "maximising the correlation with the true velocity; *noise*: standard deviation of the "
+           "velocity error once that lag is removed. Ours run twice: with the seeds' parameters and "
+           "tuned (differential evolution on the velocity RMSE, then the cascade's second stage on "
+           "the acceleration RMSE). Peers use their own tuning helper where they have one "
+           "(pynumdiff.optimize with the true derivative, bounded search), otherwise a small grid "
+           "search by the bench with the same objective.\n\n"]
+    # summary: ratio to the backward difference on the same problem
+    bd = {r["problem"]: r for r in rows if r["estimator"] == "homodiff bd"}
+    by_est = defaultdict(list)
+    for r in rows:
+        by_est[(r["causal"], _label(r))].append(r)
+    wins = defaultdict(int)
+    for causal in (True, False):
+        for prob in acc["problems"]:
+            cand = [r for r in rows if r["problem"] == prob and r["causal"] == causal
+                    and _med(r["rmse"]) == _med(r["rmse"])]
+            if cand:
+                wins[(causal, _label(min(cand, key=lambda r: _med(r["rmse"]))))] += 1
+    for causal in (True, False):
+        title = "Causal estimators (usable in a control loop)" if causal else \
+            "Offline estimators (use future samples)"
+        tab = []
+        for (c_, lab), rs in by_est.items():
+            if c_ != causal:
+                continue
+            rv = [_med(r["rmse"]) / _med(bd[r["problem"]]["rmse"]) for r in rs if r["problem"] in bd]
+            ra = [_med(r["acc_rmse"]) / _med(bd[r["problem"]]["acc_rmse"]) for r in rs
+                  if r["problem"] in bd and r["acc_rmse"].get("n")]
+            lag = [_med(r["lag"]) for r in rs]
+            div = sum(1 for r in rs if r.get("diverged"))
+            tab.append((_gmean(rv), [lab, num(_gmean(rv)), num(_gmean(ra)) if ra else "n/a",
+                                     num(1e3 * _nanmedian(lag)), wins[(causal, lab)], div, len(rs)]))
+        tab.sort(key=lambda x: (x[0] if x[0] == x[0] else math.inf))
+        out.append(f"### {title}\n\nVelocity and acceleration RMSE relative to the backward "
+                   "difference on the same problem (geometric mean over problems; < 1 is better "
+                   "than BD), median lag, number of problems where it has the lowest velocity RMSE "
+                   "of its class, number of problems where it diverged (non-finite estimate).\n\n")
+        out.append(_table(["estimator", "velocity RMSE / BD", "acceleration RMSE / BD", "lag (ms)",
+                           "best on", "diverged", "problems"], [t[1] for t in tab]))
+        out.append("\n")
+    # per problem
+    out.append("### Per problem\n\nBest three of each class by velocity RMSE (rad/s); acceleration "
+               "RMSE (rad/s²) where the estimator gives one.\n\n")
+    tab = []
+    for prob in acc["problems"]:
+        for causal in (True, False):
+            cand = sorted((r for r in rows if r["problem"] == prob and r["causal"] == causal),
+                          key=lambda r: (_med(r["rmse"]) if _med(r["rmse"]) == _med(r["rmse"]) else math.inf))
+            for r in cand[:3]:
+                tab.append([prob, "causal" if causal else "offline", _label(r), num(_med(r["rmse"])),
+                            num(_med(r["acc_rmse"])), num(1e3 * _med(r["lag"])), num(_med(r["noise"]))])
+    out.append(_table(["problem", "class", "estimator", "velocity RMSE", "acc. RMSE", "lag (ms)",
+                       "noise"], tab))
+    skipped = [r for r in acc["rows"] if "rmse" not in r]
+    if skipped:
+        out.append("\nNot run or failed: " + "; ".join(
+            f"{r['estimator']} on {r['problem']}: {r.get('skipped') or r.get('error')}"
+            for r in skipped[:12]) + (" …" if len(skipped) > 12 else "") + "\n")
+    out.append("\n<details><summary>All estimators, all problems</summary>\n\n")
+    tab = [[r["problem"], "causal" if r["causal"] else "offline", _label(r), fmt(r["rmse"], spread="minmax"),
+            num(_med(r["acc_rmse"])), num(1e3 * _med(r["lag"])), num(_med(r["noise"])),
+            r.get("tuning", "")] for r in rows]
+    out.append(_table(["problem", "class", "estimator", "velocity RMSE [min–max]", "acc. RMSE",
+                       "lag (ms)", "noise", "tuning"], tab))
+    out.append("\n</details>\n\n")
+    return "".join(out)
+
+
+def _gmean(v):
+    v = [x for x in v if x == x and x > 0 and math.isfinite(x)]
+    return math.exp(sum(math.log(x) for x in v) / len(v)) if v else math.nan
+
+
+def _nanmedian(v):
+    v = sorted(x for x in v if x == x)
+    if not v:
+        return math.nan
+    k = len(v) // 2
+    return v[k] if len(v) % 2 else 0.5 * (v[k - 1] + v[k])
+
+
+def _findings(res):
+    out = ["## What we found\n\n"]
+    if NOTES.exists() and not res["smoke"]:
+        out.append(NOTES.read_text(encoding="utf-8").strip() + "\n\n")
+    else:
+        out.append("(Smoke run: figures too small to interpret.)\n\n")
+    return "".join(out)
+
+
+def markdown(res: dict) -> str:
+    parts = [_header(res), _findings(res), _targets(res), _c(res), _python(res), _scaling(res),
+             _accuracy(res),
+             "\nRaw figures of every repetition: benchmarks.json. Reproduce: `python -m bench` "
+             "from the repository root (the package installed; pynumdiff and derivative optional).\n"]
+    return "\n".join(p for p in parts if p)

@@ -1,0 +1,122 @@
+"""Helpers shared by the reproduction commands: output folder, progress,
+figures (matplotlib's object API on the Agg canvas: no global backend is
+changed), JSON and text tables."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["prepare_out", "Progress", "new_figure", "save_figure", "write_json",
+           "to_jsonable", "format_table", "check_seed"]
+
+
+def check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: must be an int >= 0, got {seed!r}")
+    return int(seed)
+
+
+def prepare_out(out) -> Path:
+    """The output folder, created if needed (``out`` must not be a file)."""
+    if out is None or str(out) == "":
+        raise ValueError("out: must be a folder path, got an empty value")
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"out: {str(p)!r} exists and is not a folder")
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+class Progress:
+    """A tqdm bar over named steps, on stderr, or nothing when disabled."""
+
+    def __init__(self, steps: Sequence[str], desc: str, enabled: bool):
+        self._bar = None
+        if enabled:
+            from tqdm import tqdm
+            self._bar = tqdm(total=len(steps), desc=desc, file=sys.stderr, leave=False)
+
+    def step(self, label: str) -> None:
+        if self._bar is not None:
+            self._bar.set_postfix_str(label)
+            self._bar.update(1)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def new_figure(rows: int = 1, cols: int = 1, *, width: float = 8.0, height: float = 4.0,
+               sharex: bool = False):
+    """(figure, axes array) on an Agg canvas."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
+    return fig, axes
+
+
+def save_figure(fig, out: Path, name: str, files: list) -> str:
+    path = out / name
+    fig.savefig(path, dpi=110)
+    files.append(str(path))
+    return str(path)
+
+
+def to_jsonable(o: Any) -> Any:
+    """Plain Python (dict, list, float, int, str, bool, None); NaN -> None."""
+    if isinstance(o, dict):
+        return {str(k): to_jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [to_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return to_jsonable(o.tolist())
+    if isinstance(o, (np.bool_, bool)):
+        return bool(o)
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (float, np.floating)):
+        v = float(o)
+        return v if math.isfinite(v) else None
+    return o
+
+
+def write_json(path: Path, obj: Any, files: list) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with open(tmp, "w") as f:
+        json.dump(to_jsonable(obj), f, indent=2)
+        f.write("\n")
+    os.replace(tmp, path)
+    files.append(str(path))
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(v)
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(v):
+            return "nan"
+        return f"{v:.3g}"
+    return str(v)
+
+
+def format_table(rows: Iterable[Sequence], header: Sequence[str]) -> str:
+    """A plain-text table, columns aligned."""
+    cells = [list(map(str, header))] + [[_fmt(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
+             for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)

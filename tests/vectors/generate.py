@@ -204,6 +204,7 @@ def build_cases():
     # ---- SIHD-2 [S] eq. 12-13, 15; [M] eq. 23-27
     single("sihd2_craft_encoder", "sihd2", CRAFT, encoder(1.5, 0.5))
     single("sihd2_craft_sine", "sihd2", CRAFT, noisy_sine(1.0, 0.5, 2e-4))
+    single("sihd2_craft_10ms_encoder", "sihd2", dict(CRAFT, h=1e-2), encoder(1.5, 0.5), n=200)  # [S]: 10 ms too
     single("sihd2_craft_theta0_ramp", "sihd2", dict(CRAFT, theta=0.0), ramp(0.8))
     single("sihd2_a0.5_steps", "sihd2", MODERATE, steps([0.0, 1.0, 0.3], 1e-3), alpha=0.5)
     single("sihd2_a0.7_sine_mu2", "sihd2", MODERATE, noisy_sine(1.0, 1.0, 1e-3), alpha=0.7, mu=2.0, theta=0.3)
@@ -275,13 +276,18 @@ def build_cases():
     cascade("cas3_pneu_h2", [_stage("sidmp", PNEU_H2, theta=PNEU_THETA, **PNEU_A),
                              _stage("sihd2", PNEU_H2, theta=PNEU_THETA, **PNEU_B),
                              _stage("e2d", PNEU_H2, **PNEU_B)], pneu, 150)
+    cascade("cas4_pneu_h2", [_stage("sidmp", PNEU_H2, theta=PNEU_THETA, **PNEU_A),
+                             _stage("sidmp", PNEU_H2, theta=PNEU_THETA, **PNEU_B),
+                             _stage("sihd2", PNEU_H2, theta=PNEU_THETA, **PNEU_B),
+                             _stage("implicit", PNEU_H2, lambda1=1.5, lambda2=0.625, alpha=0.5)], pneu, 150)
     cascade("cas2_bd_sidl_jitter", [_stage("bd", 1e-2), _stage("sidl", 1e-2, lambda1=20.0, lambda2=100.0, alpha=1.0)],
             noisy_sine(1.0, 0.5, 1e-4), n=200, jitter=0.3)
     # (each stage divides the rounding of its input by h: a 3-stage cascade
-    # at a small h is too ill-conditioned for a 1e-12 reference)
-    cascade("cas3_rejections", [_stage("sihd2", 2e-2, lambda1=20.0, lambda2=100.0, alpha=0.75, theta=0.1),
-                                _stage("sidmp", 2e-2, lambda1=20.0, lambda2=100.0, alpha=0.7, theta=0.3),
-                                _stage("implicit", 2e-2, lambda1=20.0, lambda2=100.0, alpha=0.5)],
+    # at a small h is too ill-conditioned for a 1e-12 reference; at h = 0.02
+    # the C core differed from this case's values by 8e-13)
+    cascade("cas3_rejections", [_stage("sihd2", 0.1, lambda1=20.0, lambda2=100.0, alpha=0.75, theta=0.1),
+                                _stage("sidmp", 0.1, lambda1=20.0, lambda2=100.0, alpha=0.7, theta=0.3),
+                                _stage("implicit", 0.1, lambda1=20.0, lambda2=100.0, alpha=0.8)],
             noisy_sine(1.0, 0.5, 1e-4), n=200, jitter=0.2, bad_y={0: NAN, 50: NAN, 51: INF, 120: -INF},
             bad_dt={1: 0.0, 80: -0.01, 81: NAN, 150: INF})
     return cases

@@ -75,10 +75,11 @@ static inline HD_T HD_L(hd_quad_root)(HD_T p, HD_T c, int sat)
     return HD_SAT(HD_SAT(HD_C(2.0) * c) / HD_SAT(p + HD_SQRT(disc)));
 }
 
-/* Iteration bound of the root solve: the safeguarded Newton iteration below
- * needs about 10 steps on the bracket of any finite data (log-bisection
- * halves the exponent range of ~2100 binades in <= 12 steps, Newton from the
- * left then converges monotonically and quadratically). */
+/* Iteration bound of the root solve. Measured on 2e5 random cases with
+ * B in [1e-300, 1e300], c1, c2 in [1e-30, 1e30], alpha in (0.5, 1) (also
+ * 0.5 + 1e-9 and 1 - 1e-9): 3.1 iterations on average, 17 at most; on the
+ * seeds' scales about 5, at most 11. The bound only guards against a
+ * pathological input (the result is then still inside the bracket). */
 #define HD_ROOT_MAXIT 100
 
 /*
@@ -91,10 +92,12 @@ static inline HD_T HD_L(hd_quad_root)(HD_T p, HD_T c, int sat)
  * Bracket: at the root some term is at least B/n (n = number of terms), so
  * r* >= L = min(B/n, (B/(n c1))^(1/alpha), (B/(n c2))^(1/(2alpha-1))).
  * Newton on a concave increasing function started left of the root stays
- * left of it and increases monotonically; a step leaving (lo, hi) (overflow,
- * NaN) is replaced by the geometric mean of the bracket. Stops when the
- * Newton step or the bracket is below a few ulps, after HD_ROOT_MAXIT steps
- * at most.
+ * left of it and increases monotonically (quadratically near the root); a
+ * step leaving the bracket (overflow, NaN) or one that did not halve |g| is
+ * replaced by the geometric mean of the bracket, which halves the bracket's
+ * exponent range. Stops when g is down to its rounding (8 eps B: the terms
+ * of g sum to about B near the root), or the Newton step or the bracket is
+ * below a few ulps, after HD_ROOT_MAXIT steps at most.
  *
  * Returns r; *tiny = 1 (and r = 0) when r* is below the smallest normal
  * number, where r itself is not representable to relative precision: the
@@ -105,7 +108,8 @@ static HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
     const HD_T tol = HD_C(4.0) * HD_TEPS;
     const HD_T beta = HD_C(2.0) * alpha - HD_C(1.0);
     const HD_T n = c2 > 0 ? HD_C(3.0) : HD_C(2.0);
-    HD_T lo, hi = B, r, t;
+    const HD_T noise = HD_C(8.0) * HD_TEPS * B; /* rounding of g near the root */
+    HD_T lo, hi = B, r, t, gprev = HD_TMAX;
     int it;
 
     r = B / n;
@@ -129,7 +133,7 @@ static HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
         HD_T rb = ra / q;                        /* r^(2alpha-1)           */
         HD_T g = (r - B) + c1 * ra + c2 * rb;
         HD_T dg, rn;
-        if (g == 0)
+        if (HD_FABS(g) <= noise) /* g is down to the rounding of its terms */
             return r;
         if (g < 0) {
             lo = r;
@@ -143,9 +147,18 @@ static HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
         /* g'(r) = 1 + alpha c1 r^(alpha-1) + (2alpha-1) c2 r^(2alpha-2) */
         dg = HD_C(1.0) + alpha * c1 * (ra / r) + beta * c2 * (rb / r);
         rn = r - g / dg;
-        if (!(rn > lo && rn < hi))
+        /* converged: the Newton step is down to the rounding of g */
+        if (HD_FABS(rn - r) <= tol * r)
+            return (rn >= lo && rn <= hi) ? rn : r;
+        /* log-bisection when the step leaves the bracket (overflow, NaN) or
+         * Newton is slow (|g| not halved: far from the root, where a term
+         * with a tiny exponent dominates g') */
+        if (rn > hi) /* by rounding only: Newton from the left stays <= r* */
+            rn = hi;
+        if (!(rn > lo) || HD_FABS(g) > HD_C(0.5) * gprev)
             rn = lo > 0 ? HD_SQRT(lo) * HD_SQRT(hi) : HD_C(0.5) * hi;
-        if (HD_FABS(rn - r) <= tol * rn || hi - lo <= tol * hi)
+        gprev = HD_FABS(g);
+        if (hi - lo <= tol * hi)
             return rn;
         r = rn;
     }

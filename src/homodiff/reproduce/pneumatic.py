@@ -213,7 +213,7 @@ def _figures(outp, rec, data, curves, table, files):
         ax[0, j].plot(ref.t, ref.position, "k--", label="y_ref")
         ax[0, j].plot(sig.t, sig.measured, lw=0.8, label="measured")
         ax[0, j].set(title=f"position, h = {key}", xlabel="t [s]", ylabel="m")
-        ax[0, j].legend()
+        ax[0, j].legend(loc="upper right")
     C.save_figure(fig, outp, "fig3_position.png", files)
     # Figs. 4-5: normalised SSE (vs reference as [P]; vs truth beside)
     for num, key in ((4, "0.2ms"), (5, "0.2s")):
@@ -229,7 +229,7 @@ def _figures(outp, rec, data, curves, table, files):
             ax[0, j].axhline(1.0, color="k", lw=0.6)
             ax[0, j].set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
             ax[0, j].set(title=f"SSE / SSE(E2D), h = {key}, {title}")
-            ax[0, j].legend(fontsize=8)
+            ax[0, j].legend(loc="upper right", fontsize=8)
         C.save_figure(fig, outp, f"fig{num}_normalized_sse_{key}.png", files)
     # Figs. 6-7: E2D velocity and acceleration at both periods
     for num, idx, what, unit in ((6, 0, "velocity", "m/s"), (7, 1, "acceleration", "m/s^2")):
@@ -241,7 +241,7 @@ def _figures(outp, rec, data, curves, table, files):
             ax[0, j].plot(ref.t, ref.velocity if idx == 0 else ref.acceleration, "k--", label="reference")
             _clip(ax[0, j], sig.velocity if idx == 0 else sig.acceleration)
             ax[0, j].set(title=f"({'ab'[j]}) h = {key}", xlabel="t [s]", ylabel=f"{what} [{unit}]")
-            ax[0, j].legend(fontsize=8)
+            ax[0, j].legend(loc="upper right", fontsize=8)
         C.save_figure(fig, outp, f"fig{num}_e2d_{what}.png", files)
     # Fig. 9: every acceleration estimate
     fig, ax = C.new_figure(2, 1, width=10, height=7)
@@ -258,7 +258,7 @@ def _figures(outp, rec, data, curves, table, files):
         note = f" (off scale, omitted: {', '.join(off)})" if off else ""
         ax[j, 0].set(title=f"acceleration estimates, h = {key}{note}",
                      xlabel="t [s]", ylabel="m/s^2")
-        ax[j, 0].legend(fontsize=7, ncol=4)
+        ax[j, 0].legend(loc="upper right", fontsize=7, ncol=4)
     C.save_figure(fig, outp, "fig9_accelerations.png", files)
 
 

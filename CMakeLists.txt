@@ -16,17 +16,18 @@ add_subdirectory(core)
 find_package(Python 3.10 REQUIRED
   COMPONENTS Interpreter Development.Module ${SKBUILD_SABI_COMPONENT})
 
-# nanobind's CMake package lives inside the Python package.
-if(NOT nanobind_DIR)
-  execute_process(
-    COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
-    OUTPUT_STRIP_TRAILING_WHITESPACE
-    OUTPUT_VARIABLE nanobind_DIR
-    RESULT_VARIABLE _nb_rc)
-  if(NOT _nb_rc EQUAL 0)
-    message(FATAL_ERROR "nanobind not found for ${Python_EXECUTABLE}: pip install nanobind")
-  endif()
+# nanobind's CMake package lives inside the Python package of the interpreter
+# doing the build; asked at every configure (a cached path could point to a
+# deleted isolated build environment).
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE
+  OUTPUT_VARIABLE _nb_dir
+  RESULT_VARIABLE _nb_rc)
+if(NOT _nb_rc EQUAL 0)
+  message(FATAL_ERROR "nanobind not found for ${Python_EXECUTABLE}: pip install nanobind")
 endif()
+set(nanobind_DIR "${_nb_dir}" CACHE PATH "nanobind CMake package" FORCE)
 find_package(nanobind CONFIG REQUIRED)
 
 set(CMAKE_CXX_STANDARD 17)

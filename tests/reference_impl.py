@@ -31,6 +31,7 @@ whose result is not finite raises :class:`OverflowError`.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 
 METHODS = ("bd", "e2d", "implicit", "sides", "sidl", "sidp", "sidmp", "sihd1", "sihd2")
@@ -59,11 +60,10 @@ def spow(x: float, a: float) -> float:
     return math.copysign(abs(x) ** a, x)
 
 
-def bisect_root(f, hi: float) -> float:
-    """Root in ``[0, hi]`` of an increasing ``f`` with ``f(0) < 0 < f(hi)``,
+def bisect_root(f, hi: float, lo: float = 0.0) -> float:
+    """Root in ``[lo, hi]`` of an increasing ``f`` with ``f(lo) <= 0 < f(hi)``,
     bisected until the bracket is two adjacent doubles; returns the end with
     the smaller ``|f|``."""
-    lo = 0.0
     for _ in range(_MAX_BISECTIONS):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
@@ -73,6 +73,32 @@ def bisect_root(f, hi: float) -> float:
         else:
             hi = mid
     return lo if abs(f(lo)) < abs(f(hi)) else hi
+
+
+def root_powers(big_b: float, c1: float, c2: float, a: float):
+    """``r >= 0`` solving ``r + c1 r^a + c2 r^(2a-1) = B`` (``B > 0``,
+    ``0.5 < a < 1``; increasing in r, one root in ``(0, B]``); returns
+    ``(r, r^a, r^(2a-1))``.
+
+    A root in the normal range is bisected on r.  A root below the smallest
+    normal double (e.g. alpha just above 0.5 with ``B < c2``: the equation
+    then approximates the set-valued sign) is not representable to relative
+    precision, but its powers are: it is bisected on ``u = ln r`` and the
+    powers are ``exp(a u)``, ``exp((2a-1) u)``."""
+    b2 = 2.0 * a - 1.0
+    f = lambda r: r + c1 * r ** a + c2 * r ** b2 - big_b
+    tiny = sys.float_info.min
+    if f(tiny) <= 0.0:
+        r = bisect_root(f, big_b, tiny)
+        return r, r ** a, r ** b2
+    g = lambda u: math.exp(u) + c1 * math.exp(a * u) + c2 * math.exp(b2 * u) - big_b
+    hi = math.log(tiny)
+    lo, step = hi - 1.0, 1.0
+    while g(lo) >= 0.0:  # g -> -B as u -> -inf
+        step *= 2.0
+        lo = hi - step
+    u = bisect_root(g, hi, lo)
+    return math.exp(u), math.exp(a * u), math.exp(b2 * u)
 
 
 def _quadratic_root(p: float, c: float) -> float:
@@ -167,14 +193,13 @@ def _implicit(p, z1, z2, eps, y, h):
         s = _quadratic_root(h * k1, ab - h * h * k2)  # s = sqrt(r)
         return y - sgn(b) * s * s, z2 + sgn(b) * h * k2, eps, False, False
     if a == 1.0:
-        r = ab / (1.0 + h * k1 + h * h * k2)  # the 2x2 linear solve
+        r = rb = ab / (1.0 + h * k1 + h * h * k2)  # the 2x2 linear solve
     elif ab == 0.0:
-        r = 0.0
+        r = rb = 0.0
     else:
-        r = bisect_root(lambda r: r + h * k1 * r ** a + h * h * k2 * r ** (2.0 * a - 1.0) - ab, ab)
-    ep = sgn(b) * r
-    z2n = z2 + h * k2 * spow(ep, 2.0 * a - 1.0)
-    return y - ep, z2n, eps, False, False
+        r, _, rb = root_powers(ab, h * k1, h * h * k2, a)
+    # e+ = sign(b) r, z2+ = z2 + h k2 [e+]^(2a-1), z1+ = y - e+
+    return y - sgn(b) * r, z2 + h * k2 * rb * sgn(b), eps, False, False
 
 
 def _sides(p, z1, z2, eps, y, h):
@@ -191,8 +216,7 @@ def _sides(p, z1, z2, eps, y, h):
     elif ae == 0.0:
         ra, r2a = 0.0, 0.0
     else:
-        r = bisect_root(lambda r: r + h * k1 * r ** a - ae, ae)
-        ra, r2a = r ** a, r ** (2.0 * a - 1.0)
+        _, ra, r2a = root_powers(ae, h * k1, 0.0, a)
     se = sgn(e)
     z2n = z2 + h * k2 * r2a * se
     z1n = z1 + h * (k1 * ra * se + z2n)

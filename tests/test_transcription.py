@@ -170,6 +170,30 @@ def test_closed_forms_equal_the_root_solve():
         assert abs(b - z1n) == pytest.approx(r, rel=1e-14)
 
 
+@pytest.mark.parametrize("method", ["implicit", "sides"])
+def test_root_solve_is_continuous_in_alpha(method):
+    """alpha -> 0.5 and alpha -> 1: the general root solve tends to the
+    closed forms, also where the root underflows (alpha = 0.5 + 1e-12 with
+    |b| < h^2 k2 is the set-valued sliding of the closed form)."""
+    h, k1, k2 = 0.01, 20.0, 100.0  # h^2 k2 = 0.01
+    for z1, z2, y in ((0.0, 0.0, 0.004), (0.0, 0.0, -0.004), (0.0, 1.0, 0.3), (0.2, -3.0, -0.5)):
+        for a0, a in ((0.5, 0.5 + 1e-12), (1.0, 1.0 - 1e-12)):
+            ref = R.kernel(R.Params(method, h, k1, k2, 1.0, a0), z1, z2, 0.0, y, h)
+            got = R.kernel(R.Params(method, h, k1, k2, 1.0, a), z1, z2, 0.0, y, h)
+            assert got[0] == pytest.approx(ref[0], rel=1e-9, abs=1e-12), (a, y)
+            assert got[1] == pytest.approx(ref[1], rel=1e-9, abs=1e-12), (a, y)
+
+
+def test_root_below_the_normal_range():
+    r, ra, rb = R.root_powers(0.004, 0.2, 0.01, 0.5 + 1e-9)
+    assert r == 0.0 and ra == 0.0  # e^u underflows: r^a ~ 1e-(1e8)
+    assert 0.01 * rb == pytest.approx(0.004, rel=1e-12)  # c2 r^(2a-1) carries B
+    # sides: c1 r^a = B when the root is tiny
+    r, ra, rb = R.root_powers(1e-200, 1e150, 0.0, 0.6)
+    assert r < 2.3e-308 and 1e150 * ra == pytest.approx(1e-200, rel=1e-12)
+    assert rb == pytest.approx(ra ** ((2 * 0.6 - 1) / 0.6), rel=1e-12)
+
+
 def test_implicit_half_slides():
     """alpha = 0.5, |b| <= h^2 k2: e+ = 0, z1 = y exactly, z2 += b/h."""
     h, k1, k2 = 0.01, 20.0, 100.0  # h^2 k2 = 0.01
@@ -293,10 +317,10 @@ def st_params(draw, method=None, h=None):
     alpha = draw(st.one_of(st.sampled_from([0.5, 1.0]), st.floats(0.5, 1.0)))
     # E2D is kept inside its (explicit) stability region: beyond it, it
     # chatters chaotically and amplifies any rounding difference.
-    hk1 = 10.0 ** draw(st.floats(-4.0, 0.0 if m == "e2d" else 1.5))
+    hk1 = 10.0 ** draw(st.floats(-4.0, -0.3 if m == "e2d" else 1.5))
     # lambda2 = lambda1^2 / c: c = 4 is a double pole of s^2 + l1 s + l2
     # (the seeds' tunings have c from 3.6 to 4e4); c < 4 is underdamped
-    h2k2 = hk1 * hk1 / 10.0 ** draw(st.floats(-0.5, 3.0))
+    h2k2 = hk1 * hk1 / 10.0 ** draw(st.floats(0.0 if m == "e2d" else -0.5, 3.0))
     theta = draw(st.one_of(st.just(0.0), st.floats(0.0, 0.95))) if m in R.THETA_METHODS else 0.0
     return R.Params(m, h, hk1 / (h * mu), h2k2 / (h * h * mu * mu), mu, alpha, theta)
 

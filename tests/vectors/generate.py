@@ -155,6 +155,9 @@ def build_cases():
     single("implicit_a0.5_steps", "implicit", MODERATE, steps([0.0, 1.0, 0.25], 1e-4), alpha=0.5, mu=0.5)
     single("implicit_a0.7_encoder", "implicit", dict(h=1e-3, lambda1=200.0, lambda2=1e4), encoder(1.0, 1.0), alpha=0.7)
     single("implicit_a0.81_craft", "implicit", {k: v for k, v in CRAFT.items() if k != "theta"}, encoder(1.5, 0.5))
+    # alpha just above 0.5: the root underflows while sliding (the limit of
+    # the set-valued closed form)
+    single("implicit_a0.5000001_steps", "implicit", MODERATE, steps([0.0, 1.0, 0.25], 1e-4), n=200, alpha=0.5000001)
     single("implicit_a1_ramp", "implicit", MODERATE, ramp(-1.5, 1e-3), alpha=1.0)
     single("implicit_largehk_a0.6", "implicit", LARGE_HK, noisy_sine(1.0, 0.5, 1e-3), alpha=0.6)
     single("implicit_smallhk_a0.9", "implicit", SMALL_HK, noisy_sine(0.5, 0.5, 1e-4), alpha=0.9, jitter=0.3)
@@ -361,22 +364,26 @@ def _alt_kernel(p, z1, z2, eps, y, h, margins):
         z2n = z2 + h * k2 * R.sgn(e)
         return z1 + h * (k1 * s * R.sgn(e) + z2n), z2n, eps
     if m in ("implicit", "sides") and a != 1.0:
-        # root nudged by one ulp away from the transcription's
+        # root moved by one ulp from the transcription's; below the normal
+        # range the C core's limit r -> 0 of the equation
         e = (y - z1 - h * z2) if m == "implicit" else (y - z1)
         ae = abs(e)
         if ae == 0.0:
             z1n, z2n, eps, _, _ = R.kernel(p, z1, z2, eps, y, h)
             return z1n, z2n, eps
-        if m == "implicit":
-            f = lambda r: r + h * k1 * r ** a + h * h * k2 * r ** (2.0 * a - 1.0) - ae
+        r, ra, rb = R.root_powers(ae, h * k1, h * h * k2 if m == "implicit" else 0.0, a)
+        if r >= sys.float_info.min:
+            r = math.nextafter(r, math.inf)
+            ra, rb = r ** a, r ** (2.0 * a - 1.0)
+        elif m == "implicit":
+            return y, z2 + e / h, eps  # h^2 k2 r^(2a-1) carries all of b
         else:
-            f = lambda r: r + h * k1 * r ** a - ae
-        r = math.nextafter(R.bisect_root(f, ae), math.inf)
+            r, ra = 0.0, ae / (h * k1)  # h k1 r^a carries all of e
+            rb = ra ** ((2.0 * a - 1.0) / a)
         if m == "implicit":
-            ep = math.copysign(r, e)
-            return y - ep, z2 + h * k2 * R.spow(ep, 2.0 * a - 1.0), eps
-        z2n = z2 + h * k2 * r ** (2.0 * a - 1.0) * R.sgn(e)
-        return z1 + h * (k1 * r ** a * R.sgn(e) + z2n), z2n, eps
+            return y - math.copysign(r, e), z2 + h * k2 * rb * R.sgn(e), eps
+        z2n = z2 + h * k2 * rb * R.sgn(e)
+        return z1 + h * (k1 * ra * R.sgn(e) + z2n), z2n, eps
     z1n, z2n, eps, _, _ = R.kernel(p, z1, z2, eps, y, h)
     return z1n, z2n, eps
 

@@ -8,6 +8,7 @@
 #ifndef HD_REF_IMPL_H
 #define HD_REF_IMPL_H
 
+#include <float.h>
 #include <math.h>
 
 #include "homodiff/homodiff.h"
@@ -86,6 +87,14 @@ static inline ref_state ref_step(const hd_params_f64 *p, ref_state s, double y, 
         ep = ref_sgn(b) * r;
         o.z2 = s.z2 + h * k2 * ref_spow(ep, 2 * a - 1);
         o.z1 = y - ep;
+        /* A root below the normal range (alpha just above 0.5, |b| << h^2 k2)
+         * is not representable (r may be 1e-900): r^(2a-1) from a rounded r
+         * is then wrong. The equation itself gives h k2 r^(2a-1) =
+         * (|b| - r - h k1 r^a) / h -> |b| / h. */
+        if (r > 0 && r < DBL_MIN)
+            o.z2 = s.z2 + b / h;
+        if (r == 0 && b != 0)
+            o.z2 = s.z2 + b / h;
         break;
     }
     case HD_METHOD_SIDES: {
@@ -100,6 +109,10 @@ static inline ref_state ref_step(const hd_params_f64 *p, ref_state s, double y, 
             r = a == 1.0 ? fabs(e) / (1 + h * k1) : ref_bisect(h * k1, a, 0, 0, fabs(e));
             ra = pow(r, a);
             rb = pow(r, 2 * a - 1);
+            if (r < DBL_MIN) { /* root not representable: h k1 r^a = |e| - r -> |e| */
+                ra = fabs(e) / (h * k1);
+                rb = pow(ra, (2 * a - 1) / a);
+            }
         }
         o.z2 = s.z2 + h * k2 * rb * ref_sgn(e);
         o.z1 = s.z1 + h * (k1 * ra * ref_sgn(e) + o.z2);

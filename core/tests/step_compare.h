@@ -27,7 +27,7 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
     if (st != HD_OK)
         return 0;
     for (i = 0; i < n; ++i) {
-        ref_state r;
+        ref_state r, r0;
         double z1, z2, h = dt ? dt[i] : p->h;
         if (d.started) {
             r.z1 = d.z1;
@@ -38,6 +38,7 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
             r.z2 = r.eps = 0;
             h = p->h;
         }
+        r0 = r;
         r = ref_step(p, r, y[i], h);
         in1 += (unsigned long long)(r.in1 != 0);
         in12 += (unsigned long long)(r.in1 && r.in2);
@@ -45,10 +46,12 @@ static inline long compare_run(const hd_params_f64 *p, const double *y, const do
         if (st != HD_OK || !hd_close(z1, r.z1, TOL_STEP) || !hd_close(z2, r.z2, TOL_STEP) ||
             !hd_close(d.eps, r.eps, TOL_STEP)) {
             if (++bad <= 3)
-                CHECK(0, "%s (%s a=%.17g th=%.3g l1=%.17g l2=%.17g h=%.17g) step %zu: "
+                CHECK(0, "%s (%s a=%.17g th=%.17g l1=%.17g l2=%.17g mu=%.17g h=%.17g) step %zu "
+                         "from z1=%.17g z2=%.17g eps=%.17g y=%.17g h_k=%.17g: "
                          "z1 %.17g vs %.17g, z2 %.17g vs %.17g, eps %.17g vs %.17g",
                       what, hd_method_name(p->method), p->alpha, p->theta, p->lambda1,
-                      p->lambda2, p->h, i, z1, r.z1, z2, r.z2, d.eps, r.eps);
+                      p->lambda2, p->mu, p->h, i, r0.z1, r0.z2, r0.eps, y[i], h, z1, r.z1, z2,
+                      r.z2, d.eps, r.eps);
         }
     }
     CHECK(bad == 0, "%s: %ld of %zu steps differ from the transcription", what, bad, n);
@@ -93,8 +96,13 @@ static inline hd_params_f64 random_params(hd_method m)
     double u = hd_uniform();
     double alpha = u < 0.2 ? 0.5 : (u < 0.35 ? 1.0 : 0.5 + 0.5 * hd_uniform());
     double theta = hd_uniform() < 0.3 ? 0.0 : 0.99 * hd_uniform();
-    return hd_p64(m, log_uniform(1e-4, 0.1), log_uniform(0.1, 1e3), log_uniform(0.1, 1e4),
-                  log_uniform(0.5, 2.0), alpha, theta);
+    /* one draw per statement: the order of evaluation of arguments is
+     * unspecified, and the cases must not depend on the compiler */
+    double h = log_uniform(1e-4, 0.1);
+    double l1 = log_uniform(0.1, 1e3);
+    double l2 = log_uniform(0.1, 1e4);
+    double mu = log_uniform(0.5, 2.0);
+    return hd_p64(m, h, l1, l2, mu, alpha, theta);
 }
 
 #endif

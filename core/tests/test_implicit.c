@@ -118,6 +118,29 @@ static void test_alpha_one(void)
           o1, o2, x1, x2);
 }
 
+/* alpha just above 0.5 and |b| << h^2 k2: the root r is far below the
+ * smallest double (1e-932 in this case), h k2 r^(2a-1) -> |b|/h, and the
+ * step tends to the sliding step of the set-valued alpha = 0.5 closed form,
+ * z1+ = y, z2+ = z2 + b/h (checked against a 60-digit solve of the
+ * equation in log space: z2+ = 0.5000000000000014666). */
+static void test_underflowing_root(void)
+{
+    hd_params_f64 p = hd_p64(HD_METHOD_IMPLICIT, 0.058981767545347827, 11.594022856823445,
+                             34.203766867476261, 1.8245929154574636, 0.50180934101551644, 0);
+    hd_params_f64 q = p;
+    hd_diff_f64 d, e;
+    double z1, z2, w1, w2;
+    q.alpha = 0.5;
+    hd_diff_f64_init(&d, &p);
+    hd_diff_f64_init(&e, &q);
+    hd_diff_f64_set_state(&d, 1.1501444671342826, 0.49713855556907749, 0);
+    hd_diff_f64_set_state(&e, 1.1501444671342826, 0.49713855556907749, 0);
+    hd_diff_f64_step(&d, 1.1796353509069566, &z1, &z2);
+    hd_diff_f64_step(&e, 1.1796353509069566, &w1, &w2);
+    CHECK(z1 == w1 && hd_close(z2, w2, 1e-15), "alpha -> 0.5+: %.17g %.17g vs %.17g %.17g", z1,
+          z2, w1, w2);
+}
+
 static void test_against_transcription(void)
 {
     static double y[N_SAMPLES];
@@ -134,6 +157,7 @@ int main(void)
     test_root();
     test_alpha_half();
     test_alpha_one();
+    test_underflowing_root();
     test_against_transcription();
     return hd_test_done("test_implicit");
 }

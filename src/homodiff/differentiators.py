@@ -40,6 +40,7 @@ from . import _core
 
 __all__ = [
     "METHODS",
+    "PARAMETER_RANGES",
     "StageParams",
     "State",
     "Diagnostics",
@@ -80,6 +81,9 @@ _PARAM_ERRORS = {
     _STATUS["ERR_ALPHA"]: ("alpha", "[0.5, 1]"),
     _STATUS["ERR_THETA"]: ("theta", "[0, 1)"),
 }
+
+#: Allowed range of each parameter (the C core's init checks; homodiff.h).
+PARAMETER_RANGES: dict[str, str] = {name: rng for name, rng in _PARAM_ERRORS.values()}
 
 _STAGE_KEYS = ("method", "lambda1", "lambda2", "alpha", "mu", "theta")
 _KIND_DIFF = "differentiator"
@@ -171,7 +175,10 @@ def _real(name: str, value: Any, where: str = "") -> float:
             raise TypeError(f"{where}{name} must be a real number, got an array shaped "
                             f"{value.shape} of {value.dtype}")
         value = value[()]
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{where}{name} is too large for a float64: {value!r}") from None
 
 
 def _raise_status(status: int, values: dict[str, Any], where: str = "") -> None:
@@ -936,9 +943,8 @@ class _Streaming:
             if isinstance(y, np.ndarray):
                 if y.shape != ():
                     raise ValueError(f"y must be a scalar (channels=None), got shape {y.shape}")
-                y = _real("y", y)
-            vals = self._bank.step1(float(y)) if dt is None else \
-                self._bank.step1_dt(float(y), dtv)
+            yv = _real("y", y)
+            vals = self._bank.step1(yv) if dt is None else self._bank.step1_dt(yv, dtv)
             return self._pack(vals)
         arr = np.asarray(y)
         if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating)

@@ -28,7 +28,7 @@ def _config(args) -> dict:
                 "batch_cases": [("bd", 20000), ("sihd2", 20000)], "batch_reps": 1,
                 "stream_n": 2000, "stream_reps": 1, "pyloop_n": 300, "pyloop_reps": 1,
                 "guard_n": 300, "peer_sizes": [500, 1000], "peer_reps": 1, "peer_budget": 1.0,
-                "accuracy_seconds": 60}
+                "accuracy_workers": 1}
     reps = args.reps or 7
     cases = [("bd", 10**6), ("bd", 10**7), ("bd", 10**8), ("sihd2", 10**6), ("sihd2", 10**7)]
     if args.large:
@@ -37,7 +37,7 @@ def _config(args) -> dict:
             "batch_cases": cases, "batch_reps": max(3, reps - 2),
             "stream_n": 200000, "stream_reps": 5, "pyloop_n": 20000, "pyloop_reps": 3,
             "guard_n": 5000, "peer_sizes": [1000, 10000, 100000, 1000000], "peer_reps": 3,
-            "peer_budget": 8.0, "accuracy_seconds": 420}
+            "peer_budget": 8.0, "accuracy_workers": 2}
 
 
 def _clean(o):
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
                 from . import accuracy
                 log("== Accuracy on the problem set")
                 result["accuracy"] = accuracy.run(args.smoke, log=log,
-                                                  max_seconds=cfg["accuracy_seconds"])
+                                                  workers=cfg["accuracy_workers"])
     except Exception as exc:  # noqa: BLE001 - any failure fails the run
         traceback.print_exc()
         print(f"bench: FAILED: {exc}", file=sys.stderr)

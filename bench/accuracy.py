@@ -51,9 +51,9 @@ class Problem:
         from homodiff import signals as S
         rng = np.random.default_rng(seed)
         if self.kind == "sine":
-            s = S.sine(8.0, self.h, amplitude=1.0, frequency=0.5, phase=rng.uniform(0, 2 * np.pi))
+            s = S.sine(6.0, self.h, amplitude=1.0, frequency=0.5, phase=rng.uniform(0, 2 * np.pi))
         elif self.kind == "sines":
-            s = S.sum_of_sines(8.0, self.h, [1.0, 0.3, 0.1], [0.3, 1.1, 3.7],
+            s = S.sum_of_sines(6.0, self.h, [1.0, 0.3, 0.1], [0.3, 1.1, 3.7],
                                list(rng.uniform(0, 2 * np.pi, 3)))
         elif self.kind == "p2p":
             s = S.point_to_point(self.h, [0.0, 1.0, 0.2, 0.8], v_max=0.8, a_max=3.0, dwell=0.5)
@@ -202,7 +202,9 @@ PND_SEARCH = {
     "savgoldiff": {"degree": [3], "window_size": [31, 131], "smoothing_win": [31]},
     "butterdiff": {"filter_order": {2, 4}, "cutoff_freq": [0.01, 0.1], "num_iterations": 1},
     "kerneldiff": {"kernel": {"gaussian"}, "window_size": [15, 51], "num_iterations": 1},
-    "splinediff": {"degree": {3, 5}, "s": [1.0]},
+    # s pinned to pynumdiff's recommended 1 (multiples of the noise energy): the
+    # optimizer's moves below 1 cost minutes per call (knots multiply)
+    "splinediff": {"degree": {3, 5}, "s": 1.0},
     "rtsdiff": {"order": {2}, "forwardbackward": {True}, "log_qr_ratio": [5.0]},
     "spectraldiff": {"extension": {"odd"}, "pad_to_flat": {False}, "cutoff_freq": [0.05]},
 }
@@ -250,7 +252,7 @@ def tune_other(e: P.Estimator, sig, prob: Problem, budget) -> tuple[dict | None,
         return dict(e.speed_params), None, "none (fixed, no tuning)"
     if e.package == "derivative":
         if name.endswith("FiniteDifference"):
-            g = [{"k": kk} for kk in (1, 2, 4, 8, 16, 32)[: (3 if small else 6)]]
+            g = [{"k": kk} for kk in (1, 2, 4, 8)[: (2 if small else 4)]]
         elif name.endswith("SavitzkyGolay"):
             g = [{"order": 3, "half_window": w // 2} for w in _windows(h, 0.02, 0.6, 2 if small else 4)]
         elif name.endswith("Spline"):
@@ -293,10 +295,52 @@ def prob_is_smoke(_prob) -> bool:
     return _SMOKE["on"]
 
 
-def run(smoke: bool, log=print, max_seconds: float = 600.0) -> dict:
+def _run_problem(job) -> list[dict]:
+    """Tunes and evaluates every estimator on one problem (a worker's job)."""
+    prob, names, budget, smoke = job
+    _SMOKE["on"] = smoke
+    ests = [e for e in P.estimators() if e.name in names]
+    rows = []
+    tsig = prob.make(TUNE_SEED)
+    for e in ests:
+        t0 = time.perf_counter()
+        n_before = len(rows)
+        base = {"problem": prob.name, "kind": prob.kind, "h": prob.h, "noise": prob.noise,
+                "estimator": e.name, "package": e.package, "causal": e.causal}
+        try:
+            if e.package == "homodiff" and e.name.startswith("homodiff "):
+                m = e.name.split()[1]
+                sa, sb = seed_stages(m)
+                rows.append({**base, "params_kind": "seed", "params": seed_params(m),
+                             "stages": [sa, sb], "tuning": "seeds' parameters",
+                             **evaluate(e, prob, seed_params(m), None, (sa, sb))})
+                if m != "bd":
+                    pa, pb, nfev = tune_ours(m, tsig, budget)
+                    rows.append({**base, "params_kind": "tuned", "params": pa,
+                                 "stages": [{"method": m, **pa}, {"method": m, **pb}],
+                                 "tuning": f"differential evolution on seed {TUNE_SEED} ({nfev} runs)",
+                                 **evaluate(e, prob, pa, None,
+                                            ({"method": m, **pa}, {"method": m, **pb}))})
+            else:
+                vp, ap, how = tune_other(e, tsig, prob, budget)
+                if vp is None and ap is None:
+                    rows.append({**base, "params_kind": "tuned", "skipped": how})
+                else:
+                    rows.append({**base, "params_kind": "tuned", "params": vp,
+                                 "acc_params": ap, "tuning": how, **evaluate(e, prob, vp, ap)})
+        except Exception as exc:  # noqa: BLE001 - a failing peer is reported, not fatal
+            if e.package == "homodiff":
+                raise
+            rows.append({**base, "params_kind": "tuned", "error": f"{type(exc).__name__}: {exc}"})
+        for row in rows[n_before:]:
+            row["seconds"] = time.perf_counter() - t0
+    return rows
+
+
+def run(smoke: bool, log=print, workers: int = 1) -> dict:
     _SMOKE["on"] = smoke
     budget = {"smoke": smoke, "de_maxiter": 2 if smoke else 12, "de_popsize": 3 if smoke else 6,
-              "pnd_maxiter": 2 if smoke else 6}
+              "pnd_maxiter": 2 if smoke else 4}
     ests = P.estimators()
     if smoke:  # every kind of code path, few estimators
         keep = ("homodiff sihd2", "homodiff bd", "reference.savgol_causal", "reference.kalman",
@@ -305,46 +349,22 @@ def run(smoke: bool, log=print, max_seconds: float = 600.0) -> dict:
         ests = [e for e in ests if any(e.name.startswith(k) for k in keep)]
     else:
         ests = [e for e in ests if e.name != "pynumdiff polydiff"]  # speed only: ~1 s/call at 1e4
-    rows = []
+    probs = problem_set(smoke)
     t_start = time.perf_counter()
-    for prob in problem_set(smoke):
-        tsig = prob.make(TUNE_SEED)
-        for e in ests:
-            t0 = time.perf_counter()
-            n_before = len(rows)
-            base = {"problem": prob.name, "kind": prob.kind, "h": prob.h, "noise": prob.noise,
-                    "estimator": e.name, "package": e.package, "causal": e.causal}
-            try:
-                if e.package == "homodiff" and e.name.startswith("homodiff "):
-                    m = e.name.split()[1]
-                    sa, sb = seed_stages(m)
-                    rows.append({**base, "params_kind": "seed", "params": seed_params(m),
-                                 "stages": [sa, sb], "tuning": "seeds' parameters",
-                                 **evaluate(e, prob, seed_params(m), None, (sa, sb))})
-                    if m != "bd":
-                        pa, pb, nfev = tune_ours(m, tsig, budget)
-                        rows.append({**base, "params_kind": "tuned", "params": pa,
-                                     "stages": [{"method": m, **pa}, {"method": m, **pb}],
-                                     "tuning": f"differential evolution on seed {TUNE_SEED} ({nfev} runs)",
-                                     **evaluate(e, prob, pa, None,
-                                                ({"method": m, **pa}, {"method": m, **pb}))})
-                else:
-                    vp, ap, how = tune_other(e, tsig, prob, budget)
-                    if vp is None and ap is None:
-                        rows.append({**base, "params_kind": "tuned", "skipped": how})
-                        continue
-                    rows.append({**base, "params_kind": "tuned", "params": vp,
-                                 "acc_params": ap, "tuning": how, **evaluate(e, prob, vp, ap)})
-            except Exception as exc:  # noqa: BLE001 - a failing peer is reported, not fatal
-                if e.package == "homodiff":
-                    raise
-                rows.append({**base, "params_kind": "tuned", "error": f"{type(exc).__name__}: {exc}"})
-            for row in rows[n_before:]:
-                row["seconds"] = time.perf_counter() - t0
-        log(f"  accuracy {prob.name}: done ({time.perf_counter() - t_start:.0f} s)")
-        if time.perf_counter() - t_start > max_seconds:
-            log("  accuracy: time budget reached, remaining problems left out")
-            break
+    jobs = [(prob, [e.name for e in ests], budget, smoke) for prob in probs]
+    if workers > 1 and len(jobs) > 1:
+        import multiprocessing as mp
+        with mp.get_context("fork").Pool(workers) as pool:
+            parts = []
+            for prob, part in zip(probs, pool.imap(_run_problem, jobs)):
+                parts.append(part)
+                log(f"  accuracy {prob.name}: done ({time.perf_counter() - t_start:.0f} s)")
+    else:
+        parts = []
+        for job in jobs:
+            parts.append(_run_problem(job))
+            log(f"  accuracy {job[0].name}: done ({time.perf_counter() - t_start:.0f} s)")
+    rows = [r for part in parts for r in part]
     return {"problems": [p.name for p in problem_set(smoke)], "eval_seeds": list(EVAL_SEEDS),
             "tune_seed": TUNE_SEED, "skip_start_s": SKIP_START, "skip_end_s": SKIP_END,
             "encoder": ENCODER, "rows": rows}

@@ -165,6 +165,12 @@ def _python(res):
             rows.append([p["method"], p["n"], fmt(p["python_loop_ns_per_sample"]),
                          fmt(p["package_ns_per_sample"]), fmt(p["speedup"])])
         out.append(_table(["method", "n", "Python loop ns/sample", "package ns/sample", "speed-up"], rows))
+        big = {b["method"]: b for b in res.get("batch", []) if b["n"] == 10**6}
+        per = [f"{p['method']} {num(_med(p['python_loop_ns_per_sample']) / _med(big[p['method']]['python_ns_per_sample']))}×"
+               for p in res["python_loop"] if "speedup" in p and p["method"] in big]
+        if per:
+            out.append("\nPer sample against the batch call at 10^6 samples (call overhead "
+                       "amortised): " + ", ".join(per) + ".\n")
     g = res.get("accuracy_guard")
     if g and "rel_err_velocity" in g[0]:
         out.append("\n**Accuracy guard**: largest |C − transcription| / largest |transcription| over "

@@ -64,9 +64,13 @@ def new_figure(rows: int = 1, cols: int = 1, *, width: float = 8.0, height: floa
     return fig, axes
 
 
-def save_figure(fig, out: Path, name: str, files: list) -> str:
+# Figure resolution (dots per inch); short runs are previews (and tests).
+DPI, DPI_SHORT = 110, 50
+
+
+def save_figure(fig, out: Path, name: str, files: list, *, short: bool = False) -> str:
     path = out / name
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI_SHORT if short else DPI)
     files.append(str(path))
     return str(path)
 

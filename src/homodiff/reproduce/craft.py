@@ -162,7 +162,7 @@ def run(*, seed: int = 0, out: str = "reproduce-craft", short: bool = False,
         claims = _claims(table, trans, diop_cmp)
         bar.step("tables")
         files: list = []
-        _figures(outp, rec, vel, acc, s2, c2, files)
+        _figures(outp, rec, vel, acc, s2, c2, files, short)
         bar.step("figures")
     finally:
         bar.close()
@@ -209,7 +209,7 @@ def _claims(table, trans, diop_cmp) -> dict:
     return out
 
 
-def _figures(outp, rec, vel, acc, s2, c2, files):
+def _figures(outp, rec, vel, acc, s2, c2, files, short=False):
     m = rec.motors
     t = m.t
     for num, rng in ((4, range(0, 4)), (5, range(4, 8))):
@@ -226,7 +226,7 @@ def _figures(outp, rec, vel, acc, s2, c2, files):
         ax[2, 0].set_ylim(lo - 0.5 * (hi - lo) - 0.1, hi + 0.5 * (hi - lo) + 0.1)
         for a in ax[:, 0]:
             a.legend(loc="upper right", fontsize=7, ncol=4)
-        C.save_figure(fig, outp, f"fig{num}_motors_{rng.start + 1}-{rng.stop}.png", files)
+        C.save_figure(fig, outp, f"fig{num}_motors_{rng.start + 1}-{rng.stop}.png", files, short=short)
     # Fig. 6: motor 4, SIHD-2 against Diop (and the truth)
     i = 3
     fig, ax = C.new_figure(3, 1, width=10, height=8, sharex=True)
@@ -247,7 +247,7 @@ def _figures(outp, rec, vel, acc, s2, c2, files):
     ax[0, 0].set(ylabel="angle [rad]", title="motor 4: SIHD-2 and Diop et al. (dashed: 29-31 s window)")
     ax[1, 0].set(ylabel="velocity [rad/s]")
     ax[2, 0].set(ylabel="acceleration [rad/s^2]", xlabel="t [s]")
-    C.save_figure(fig, outp, "fig6_motor4_diop.png", files)
+    C.save_figure(fig, outp, "fig6_motor4_diop.png", files, short=short)
     # Fig. 7: motor 1, SIHD-2 against the backward difference
     i = 0
     fig, ax = C.new_figure(2, 1, width=10, height=6, sharex=True)
@@ -257,7 +257,7 @@ def _figures(outp, rec, vel, acc, s2, c2, files):
     ax[1, 0].plot(t, vel["sihd2"][i], lw=0.7, label="SIHD-2")
     ax[1, 0].set(ylabel="velocity [rad/s]", xlabel="t [s]")
     ax[1, 0].legend(loc="upper right", fontsize=8)
-    C.save_figure(fig, outp, "fig7_motor1_bd.png", files)
+    C.save_figure(fig, outp, "fig7_motor1_bd.png", files, short=short)
     # transient at the stop (or, in a short run, at the first start)
     t0 = STOP if t[-1] > STOP + 1 else 2.0
     sel = (t > t0 - 1.0) & (t < t0 + 4.0)
@@ -268,14 +268,14 @@ def _figures(outp, rec, vel, acc, s2, c2, files):
         ax[0, j].plot(t[sel], m.velocity[i, sel], "k", lw=0.6, label="truth")
         ax[0, j].set(title=f"motor {i + 1}, transient at {t0:g} s", xlabel="t [s]", ylabel="rad/s")
         ax[0, j].legend(loc="upper right", fontsize=8)
-    C.save_figure(fig, outp, "fig_transient_sihd1_sihd2.png", files)
+    C.save_figure(fig, outp, "fig_transient_sihd1_sihd2.png", files, short=short)
     # cable tensions of the simulation
     fig, ax = C.new_figure(1, 1, width=10, height=3.5)
     ax[0, 0].plot(rec.t, rec.tensions, lw=0.7)
     ax[0, 0].axhline(rec.params.t_min, color="k", ls="--", lw=0.6)
     ax[0, 0].set(title=f"cable tensions (limits [{rec.params.t_min:g}, {rec.params.t_max:g}] N)",
                  xlabel="t [s]", ylabel="N")
-    C.save_figure(fig, outp, "fig_tensions.png", files)
+    C.save_figure(fig, outp, "fig_tensions.png", files, short=short)
 
 
 def format_text(result: dict) -> str:

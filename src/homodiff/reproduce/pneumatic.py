@@ -179,7 +179,7 @@ def run(*, seed: int = 0, out: str = "reproduce-pneumatic", short: bool = False,
                 row["norm_ev_ref"] = row["sse_ev_ref"] / e["sse_ev_ref"]
                 row["norm_ea_ref"] = row["sse_ea_ref"] / e["sse_ea_ref"]
         files: list = []
-        _figures(outp, rec, data, curves, table, files)
+        _figures(outp, rec, data, curves, table, files, short)
         bar.step("figures")
     finally:
         bar.close()
@@ -204,7 +204,7 @@ def run(*, seed: int = 0, out: str = "reproduce-pneumatic", short: bool = False,
     return C.to_jsonable(result)
 
 
-def _figures(outp, rec, data, curves, table, files):
+def _figures(outp, rec, data, curves, table, files, short=False):
     labels = list(METHODS)
     # Fig. 3: reference and measured position
     fig, ax = C.new_figure(1, 2, width=10, height=3.5)
@@ -214,7 +214,7 @@ def _figures(outp, rec, data, curves, table, files):
         ax[0, j].plot(sig.t, sig.measured, lw=0.8, label="measured")
         ax[0, j].set(title=f"position, h = {key}", xlabel="t [s]", ylabel="m")
         ax[0, j].legend(loc="upper right")
-    C.save_figure(fig, outp, "fig3_position.png", files)
+    C.save_figure(fig, outp, "fig3_position.png", files, short=short)
     # Figs. 4-5: normalised SSE (vs reference as [P]; vs truth beside)
     for num, key in ((4, "0.2ms"), (5, "0.2s")):
         fig, ax = C.new_figure(1, 2, width=12, height=4)
@@ -230,7 +230,7 @@ def _figures(outp, rec, data, curves, table, files):
             ax[0, j].set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
             ax[0, j].set(title=f"SSE / SSE(E2D), h = {key}, {title}")
             ax[0, j].legend(loc="upper right", fontsize=8)
-        C.save_figure(fig, outp, f"fig{num}_normalized_sse_{key}.png", files)
+        C.save_figure(fig, outp, f"fig{num}_normalized_sse_{key}.png", files, short=short)
     # Figs. 6-7: E2D velocity and acceleration at both periods
     for num, idx, what, unit in ((6, 0, "velocity", "m/s"), (7, 1, "acceleration", "m/s^2")):
         fig, ax = C.new_figure(1, 2, width=10, height=3.5)
@@ -242,7 +242,7 @@ def _figures(outp, rec, data, curves, table, files):
             _clip(ax[0, j], sig.velocity if idx == 0 else sig.acceleration)
             ax[0, j].set(title=f"({'ab'[j]}) h = {key}", xlabel="t [s]", ylabel=f"{what} [{unit}]")
             ax[0, j].legend(loc="upper right", fontsize=8)
-        C.save_figure(fig, outp, f"fig{num}_e2d_{what}.png", files)
+        C.save_figure(fig, outp, f"fig{num}_e2d_{what}.png", files, short=short)
     # Fig. 9: every acceleration estimate
     fig, ax = C.new_figure(2, 1, width=10, height=7)
     for j, key in enumerate(("0.2ms", "0.2s")):
@@ -259,7 +259,7 @@ def _figures(outp, rec, data, curves, table, files):
         ax[j, 0].set(title=f"acceleration estimates, h = {key}{note}",
                      xlabel="t [s]", ylabel="m/s^2")
         ax[j, 0].legend(loc="upper right", fontsize=7, ncol=4)
-    C.save_figure(fig, outp, "fig9_accelerations.png", files)
+    C.save_figure(fig, outp, "fig9_accelerations.png", files, short=short)
 
 
 def _clip(ax, truth):

@@ -9,9 +9,10 @@
 //   out[0] = position (stage 0 z1), out[j] = stage j-1 z2 (j-th derivative),
 // so a single differentiator has 2 output rows and a K-stage cascade K + 1.
 //
-// Saved states are plain arrays (z1, z2, eps, gap, started, counters) shaped
-// (channels * stages,), channel-major; `load` rebuilds every C struct from a
-// fresh init and then sets the fields, and changes nothing if a value is bad.
+// Saved states are two plain arrays, reals (z1, z2, eps, gap) and counts
+// (started, steps, inside_sd, inside_sd2, rejected, saturated), one column per
+// channel and stage; `load` rebuilds every C struct from a fresh init and then
+// sets the fields, and changes nothing if a value is bad.
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -37,12 +38,8 @@ using CArr2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::c
 using CArr1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using OArr3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
 using OArr2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using F64 = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using U8 = nb::ndarray<uint8_t, nb::c_contig, nb::device::cpu>;
-using U64 = nb::ndarray<uint64_t, nb::c_contig, nb::device::cpu>;
-using CF64 = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using CU8 = nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu>;
-using CU64 = nb::ndarray<const uint64_t, nb::c_contig, nb::device::cpu>;
+using OU64 = nb::ndarray<uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using CU64_2 = nb::ndarray<const uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 // One stage's parameters as passed from Python: method, lambda1, lambda2, mu,
 // alpha, theta (h is common to every stage of a bank).
@@ -195,35 +192,30 @@ public:
         return pack(buf);
     }
 
-    // Saved state: arrays of C * K values, index c * K + k (channel-major).
-    void dump(F64 z1, F64 z2, F64 eps, F64 gap, U8 started, U64 steps, U64 inside_sd,
-              U64 inside_sd2, U64 rejected, U64 saturated) const {
+    // Saved state: reals (4, C*K) = z1, z2, eps, gap and counts (6, C*K) =
+    // started, steps, inside_sd, inside_sd2, rejected, saturated; column
+    // c * K + k is stage k of channel c (channel-major).
+    void dump(OArr2 reals, OU64 counts) const {
         const size_t m = st_.size() * stages();
-        check_size(z1.size(), m, "z1");
-        check_size(z2.size(), m, "z2");
-        check_size(eps.size(), m, "eps");
-        check_size(gap.size(), m, "gap");
-        check_size(started.size(), m, "started");
-        check_size(steps.size(), m, "steps");
-        check_size(inside_sd.size(), m, "inside_sd");
-        check_size(inside_sd2.size(), m, "inside_sd2");
-        check_size(rejected.size(), m, "rejected");
-        check_size(saturated.size(), m, "saturated");
+        check_shape(reals.shape(0), reals.shape(1), 4, m, "reals");
+        check_shape(counts.shape(0), counts.shape(1), 6, m, "counts");
         const unsigned K = stages();
+        double *r = reals.data();
+        uint64_t *q = counts.data();
         for (size_t c = 0; c < st_.size(); ++c) {
             for (unsigned k = 0; k < K; ++k) {
                 const hd_diff_f64 &d = stage(st_[c], k);
                 const size_t i = c * K + k;
-                z1.data()[i] = d.z1;
-                z2.data()[i] = d.z2;
-                eps.data()[i] = d.eps;
-                gap.data()[i] = d.gap;
-                started.data()[i] = d.started ? 1 : 0;
-                steps.data()[i] = d.diag.steps;
-                inside_sd.data()[i] = d.diag.inside_sd;
-                inside_sd2.data()[i] = d.diag.inside_sd2;
-                rejected.data()[i] = d.diag.rejected;
-                saturated.data()[i] = d.diag.saturated;
+                r[0 * m + i] = d.z1;
+                r[1 * m + i] = d.z2;
+                r[2 * m + i] = d.eps;
+                r[3 * m + i] = d.gap;
+                q[0 * m + i] = d.started ? 1u : 0u;
+                q[1 * m + i] = d.diag.steps;
+                q[2 * m + i] = d.diag.inside_sd;
+                q[3 * m + i] = d.diag.inside_sd2;
+                q[4 * m + i] = d.diag.rejected;
+                q[5 * m + i] = d.diag.saturated;
             }
         }
     }
@@ -231,49 +223,41 @@ public:
     // Rebuilds every struct from a fresh init (proto_) and sets the fields.
     // Returns "" on success, else a message naming the bad field (nothing is
     // changed then).
-    std::string load(CF64 z1, CF64 z2, CF64 eps, CF64 gap, CU8 started, CU64 steps,
-                     CU64 inside_sd, CU64 inside_sd2, CU64 rejected, CU64 saturated) {
+    std::string load(CArr2 reals, CU64_2 counts) {
         const size_t m = st_.size() * stages();
-        check_size(z1.size(), m, "z1");
-        check_size(z2.size(), m, "z2");
-        check_size(eps.size(), m, "eps");
-        check_size(gap.size(), m, "gap");
-        check_size(started.size(), m, "started");
-        check_size(steps.size(), m, "steps");
-        check_size(inside_sd.size(), m, "inside_sd");
-        check_size(inside_sd2.size(), m, "inside_sd2");
-        check_size(rejected.size(), m, "rejected");
-        check_size(saturated.size(), m, "saturated");
+        check_shape(reals.shape(0), reals.shape(1), 4, m, "reals");
+        check_shape(counts.shape(0), counts.shape(1), 6, m, "counts");
         const unsigned K = stages();
+        const double *r = reals.data();
+        const uint64_t *q = counts.data();
         std::vector<S> next(st_.size(), proto_);
         for (size_t c = 0; c < next.size(); ++c) {
             for (unsigned k = 0; k < K; ++k) {
                 hd_diff_f64 &d = stage(next[c], k);
                 const size_t i = c * K + k;
-                const bool on = started.data()[i] != 0;
-                const double g = gap.data()[i];
+                const bool on = q[0 * m + i] != 0;
+                const double g = r[3 * m + i];
                 if (!std::isfinite(g) || g < 0.0)
                     return "gap must be finite and >= 0 (channel-stage index " +
                            std::to_string(i) + ")";
                 if (on) {
-                    const double v[3] = {z1.data()[i], z2.data()[i], eps.data()[i]};
                     const char *names[3] = {"z1", "z2", "eps"};
-                    for (int q = 0; q < 3; ++q)
-                        if (!std::isfinite(v[q]))
-                            return std::string(names[q]) +
+                    for (int f = 0; f < 3; ++f)
+                        if (!std::isfinite(r[f * m + i]))
+                            return std::string(names[f]) +
                                    " must be finite in a started state (channel-stage index " +
                                    std::to_string(i) + ")";
                 }
-                d.z1 = z1.data()[i];
-                d.z2 = z2.data()[i];
-                d.eps = eps.data()[i];
+                d.z1 = r[0 * m + i];
+                d.z2 = r[1 * m + i];
+                d.eps = r[2 * m + i];
                 d.gap = g;
                 d.started = on ? 1 : 0;
-                d.diag.steps = steps.data()[i];
-                d.diag.inside_sd = inside_sd.data()[i];
-                d.diag.inside_sd2 = inside_sd2.data()[i];
-                d.diag.rejected = rejected.data()[i];
-                d.diag.saturated = saturated.data()[i];
+                d.diag.steps = q[1 * m + i];
+                d.diag.inside_sd = q[2 * m + i];
+                d.diag.inside_sd2 = q[3 * m + i];
+                d.diag.rejected = q[4 * m + i];
+                d.diag.saturated = q[5 * m + i];
             }
         }
         st_.swap(next);
@@ -281,11 +265,13 @@ public:
     }
 
 private:
-    static void check_size(size_t got, size_t want, const char *name) {
-        if (got != want)
-            throw nb::value_error((std::string("state field ") + name + " has " +
-                                   std::to_string(got) + " values, expected " +
-                                   std::to_string(want))
+    static void check_shape(size_t rows, size_t cols, size_t want_rows, size_t want_cols,
+                            const char *name) {
+        if (rows != want_rows || cols != want_cols)
+            throw nb::value_error((std::string("state array ") + name + " is shaped (" +
+                                   std::to_string(rows) + ", " + std::to_string(cols) +
+                                   "), expected (" + std::to_string(want_rows) + ", " +
+                                   std::to_string(want_cols) + ")")
                                       .c_str());
     }
 
@@ -356,17 +342,12 @@ void bind_bank(nb::module_ &m, const char *name, const char *doc) {
         .def("step1", &B::step1, nb::arg("y"), "One channel, one sample -> K+1 floats.")
         .def("step1_dt", &B::step1_dt, nb::arg("y"), nb::arg("dt"),
              "One channel, one sample with period dt -> K+1 floats.")
-        .def("dump", &B::dump, nb::arg("z1").noconvert(), nb::arg("z2").noconvert(),
-             nb::arg("eps").noconvert(), nb::arg("gap").noconvert(),
-             nb::arg("started").noconvert(), nb::arg("steps").noconvert(),
-             nb::arg("inside_sd").noconvert(), nb::arg("inside_sd2").noconvert(),
-             nb::arg("rejected").noconvert(), nb::arg("saturated").noconvert(),
-             "Copies the C states into arrays of channels*stages values.")
-        .def("load", &B::load, nb::arg("z1"), nb::arg("z2"), nb::arg("eps"), nb::arg("gap"),
-             nb::arg("started"), nb::arg("steps"), nb::arg("inside_sd"),
-             nb::arg("inside_sd2"), nb::arg("rejected"), nb::arg("saturated"),
-             "Rebuilds the C states from arrays; returns '' or an error message "
-             "(then nothing changed).");
+        .def("dump", &B::dump, nb::arg("reals").noconvert(), nb::arg("counts").noconvert(),
+             "Copies the C states into reals (4, C*K: z1, z2, eps, gap) and counts "
+             "(6, C*K: started, steps, inside_sd, inside_sd2, rejected, saturated).")
+        .def("load", &B::load, nb::arg("reals"), nb::arg("counts"),
+             "Rebuilds the C states from the arrays of dump; returns '' or an error "
+             "message (then nothing changed).");
 }
 
 }  // namespace

@@ -28,9 +28,10 @@ Conventions shared by every entry point:
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -124,6 +125,12 @@ class StageParams:
                 v(self.alpha), v(self.theta))
 
 
+@functools.lru_cache(maxsize=None)
+def _info(name: str) -> tuple[bool, bool, bool]:
+    i = _METHOD_ID[name]
+    return bool(_core.uses_gains(i)), bool(_core.uses_theta(i)), bool(_core.has_projector(i))
+
+
 def method_info(method: str) -> dict[str, Any]:
     """What a method reads and reports, from the C core.
 
@@ -146,13 +153,8 @@ def method_info(method: str) -> dict[str, Any]:
     False
     """
     name = _method_name(method)
-    i = _METHOD_ID[name]
-    return {
-        "method": name,
-        "uses_gains": bool(_core.uses_gains(i)),
-        "uses_theta": bool(_core.uses_theta(i)),
-        "has_projector": bool(_core.has_projector(i)),
-    }
+    gains, theta, proj = _info(name)
+    return {"method": name, "uses_gains": gains, "uses_theta": theta, "has_projector": proj}
 
 
 def _method_name(method: Any, where: str = "") -> str:
@@ -167,6 +169,8 @@ def _method_name(method: Any, where: str = "") -> str:
 
 def _real(name: str, value: Any, where: str = "") -> float:
     """A real number parameter as a Python float (TypeError otherwise)."""
+    if type(value) is float:  # fast path (streaming updates)
+        return value
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.ndarray)):
         raise TypeError(f"{where}{name} must be a real number, got {value!r}")
     if isinstance(value, np.ndarray):
@@ -196,16 +200,16 @@ def _make_stage(method: Any, lambda1: Any, lambda2: Any, alpha: Any, mu: Any, th
                 h: float, where: str = "", caller: str = "differentiate") -> StageParams:
     """Validates one stage's parameters (types here, ranges by the C init)."""
     name = _method_name(method, where)
-    info = method_info(name)
+    uses_gains, uses_theta, _ = _info(name)
     kw: dict[str, Any] = {"method": name}
-    if info["uses_gains"]:
+    if uses_gains:
         for key, val in (("lambda1", lambda1), ("lambda2", lambda2), ("alpha", alpha)):
             if val is None:
                 raise TypeError(f"{caller}() missing required keyword argument {where}'{key}' "
                                 f"for method '{name}'")
             kw[key] = _real(key, val, where)
         kw["mu"] = _real("mu", 1.0 if mu is None else mu, where)
-    if info["uses_theta"]:
+    if uses_theta:
         kw["theta"] = _real("theta", 0.0 if theta is None else theta, where)
     stage = StageParams(**kw)
     status = _core.diff_check(*_with_h(stage._c_args(), h))
@@ -256,6 +260,7 @@ def _stages_from_dicts(stages: Any, h: float, caller: str) -> tuple[StageParams,
 _FLOAT_FIELDS = ("z1", "z2", "eps", "gap")
 _COUNT_FIELDS = ("steps", "inside_sd", "inside_sd2", "rejected", "saturated")
 _ARRAY_FIELDS = _FLOAT_FIELDS + ("started",) + _COUNT_FIELDS
+_INT_FIELDS = ("started",) + _COUNT_FIELDS  # the rows of the binding's counts array
 
 
 @dataclass(frozen=True, eq=False)
@@ -382,10 +387,20 @@ class State:
                 f"channel_shape={self.channel_shape}, started={int(self.started.sum())}/"
                 f"{self.started.size}, t_last={self.t_last!r})")
 
-    @property
+    @functools.cached_property
     def diagnostics(self) -> "Diagnostics":
         """The counters of this state as :class:`Diagnostics`."""
         return Diagnostics._from_state(self)
+
+    @classmethod
+    def _trusted(cls, **fields: Any) -> "State":
+        # from the binding: fields already validated, typed and shaped
+        self = object.__new__(cls)
+        for name, val in fields.items():
+            if isinstance(val, np.ndarray):
+                val.flags.writeable = False
+            object.__setattr__(self, name, val)
+        return self
 
 
 @dataclass(frozen=True)
@@ -428,7 +443,7 @@ class Diagnostics:
     @classmethod
     def _from_state(cls, st: State) -> "Diagnostics":
         steps = st.steps.astype(np.float64)
-        proj = np.array([method_info(s.method)["has_projector"] for s in st.stages])
+        proj = np.array([_info(s.method)[2] for s in st.stages])
         if st.kind == _KIND_DIFF:
             proj_b = np.broadcast_to(proj[0], st.array_shape)
         else:
@@ -469,19 +484,18 @@ def _to_flat(arr: np.ndarray, kind: str, channels: int, n_stages: int, dtype) ->
 def _from_flat(flat: np.ndarray, kind: str, chan: tuple[int, ...], n_stages: int) -> np.ndarray:
     if kind == _KIND_DIFF:
         return flat.reshape(chan)
-    channels = int(np.prod(chan, dtype=np.int64))
-    return flat.reshape(channels, n_stages).T.reshape((n_stages,) + chan)
+    return flat.reshape(math.prod(chan), n_stages).T.reshape((n_stages,) + chan)
 
 
 def _load(bank, st: State) -> None:
-    C = bank.channels
-    K = bank.stages
-    args = []
-    for name in _ARRAY_FIELDS:
-        dtype = (np.float64 if name in _FLOAT_FIELDS
-                 else np.uint8 if name == "started" else np.uint64)
-        args.append(_to_flat(getattr(st, name), st.kind, C, K, dtype))
-    msg = bank.load(*args)
+    C, K = bank.channels, bank.stages
+    reals = np.empty((4, C * K), dtype=np.float64)
+    counts = np.empty((6, C * K), dtype=np.uint64)
+    for j, name in enumerate(_FLOAT_FIELDS):
+        reals[j] = _to_flat(getattr(st, name), st.kind, C, K, np.float64)
+    for j, name in enumerate(_INT_FIELDS):
+        counts[j] = _to_flat(getattr(st, name), st.kind, C, K, np.uint64)
+    msg = bank.load(reals, counts)
     if msg:
         raise ValueError(f"state: {msg}")
 
@@ -489,12 +503,16 @@ def _load(bank, st: State) -> None:
 def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
           chan: tuple[int, ...], t_last: float) -> State:
     m = bank.channels * bank.stages
-    arrays = {name: np.empty(m, dtype=np.float64) for name in _FLOAT_FIELDS}
-    arrays["started"] = np.empty(m, dtype=np.uint8)
-    arrays.update({name: np.empty(m, dtype=np.uint64) for name in _COUNT_FIELDS})
-    bank.dump(*(arrays[n] for n in _ARRAY_FIELDS))
-    fields = {n: _from_flat(a, kind, chan, bank.stages) for n, a in arrays.items()}
-    return State(kind=kind, stages=stages, h=h, channel_shape=chan, t_last=t_last, **fields)
+    reals = np.empty((4, m), dtype=np.float64)
+    counts = np.empty((6, m), dtype=np.uint64)
+    bank.dump(reals, counts)
+    K = bank.stages
+    fields = {n: _from_flat(reals[j], kind, chan, K).copy() for j, n in enumerate(_FLOAT_FIELDS)}
+    fields.update({n: _from_flat(counts[j], kind, chan, K).copy()
+                   for j, n in enumerate(_INT_FIELDS)})
+    fields["started"] = fields["started"].astype(np.bool_)
+    return State._trusted(kind=kind, stages=stages, h=float(h), channel_shape=chan,
+                          t_last=float(t_last), **fields)
 
 
 def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
@@ -548,7 +566,11 @@ class DiffResult:
     acceleration: np.ndarray | None
     derivatives: tuple[np.ndarray, ...]
     state: State
-    diagnostics: Diagnostics
+
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """Counters of the state (since its start), per channel."""
+        return self.state.diagnostics
 
 
 def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int]:
@@ -564,10 +586,10 @@ def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int
     if isinstance(axis, (bool, np.bool_)) or not isinstance(axis, (numbers.Integral,)):
         raise TypeError(f"axis must be an integer, got {axis!r}")
     ax = normalize_axis_index(int(axis), arr.ndim)
-    moved = np.moveaxis(arr, ax, -1)
+    moved = arr if ax == arr.ndim - 1 else np.moveaxis(arr, ax, -1)
     chan = moved.shape[:-1]
     n = moved.shape[-1]
-    channels = int(np.prod(chan, dtype=np.int64))
+    channels = math.prod(chan)
     y2 = np.ascontiguousarray(moved.reshape(channels, n), dtype=np.float64)
     return y2, ax, chan, n
 
@@ -649,10 +671,13 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
     else:
         bank.process_dt(y2, dt, out)
     new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last)
-    derivs = tuple(np.moveaxis(out[j].reshape(chan + (n,)), -1, ax) for j in range(out.shape[0]))
+    last = ax == len(chan)
+    derivs = tuple(out[j].reshape(chan + (n,)) if last
+                   else np.moveaxis(out[j].reshape(chan + (n,)), -1, ax)
+                   for j in range(out.shape[0]))
     return DiffResult(position=derivs[0], velocity=derivs[1],
                       acceleration=derivs[2] if len(derivs) > 2 else None,
-                      derivatives=derivs, state=new_state, diagnostics=new_state.diagnostics)
+                      derivatives=derivs, state=new_state)
 
 
 def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
@@ -867,7 +892,7 @@ class _Streaming:
         self._stages = stages
         self._scalar = shape is None
         self._chan: tuple[int, ...] = () if shape is None else shape
-        self._C = int(np.prod(self._chan, dtype=np.int64))
+        self._C = math.prod(self._chan)
         self._bank = _new_bank(self._kind, stages, hv, self._C)
         self._t_last = math.nan
         self._out = np.empty((self._bank.outputs, self._C), dtype=np.float64)
@@ -937,6 +962,9 @@ class _Streaming:
             if not (math.isfinite(dtv) and dtv > 0.0):
                 raise ValueError(f"dt must be in (0, inf), got {dt!r}")
         if self._scalar:
+            if type(y) is float:  # fast path
+                vals = self._bank.step1(y) if dt is None else self._bank.step1_dt(y, dtv)
+                return self._pack(vals)
             if isinstance(y, (bool, np.bool_)) or not isinstance(y, (numbers.Real, np.ndarray)):
                 raise TypeError(f"y must be a real number for a scalar "
                                 f"{type(self).__name__}, got {y!r}")

@@ -222,8 +222,12 @@ def _figures(outp, rec, vel, acc, s2, c2, files, short=False):
                      "SIHD-2 velocity, cascaded SIHD-2 acceleration")
         ax[1, 0].set(ylabel="velocity [rad/s]")
         ax[2, 0].set(ylabel="acceleration [rad/s^2]", xlabel="t [s]")
-        lo, hi = float(np.min(m.acceleration[list(rng)])), float(np.max(m.acceleration[list(rng)]))
-        ax[2, 0].set_ylim(lo - 0.5 * (hi - lo) - 0.1, hi + 0.5 * (hi - lo) + 0.1)
+        for i in rng:
+            ax[2, 0].plot(t, m.acceleration[i], "k", lw=0.5)
+        ax[2, 0].plot([], [], "k", lw=0.5, label="truth")
+        lim = max(float(np.max(np.abs(m.acceleration[list(rng)]))),
+                  float(np.nanpercentile(np.abs(c2.acceleration[list(rng)]), 99.5)))
+        ax[2, 0].set_ylim(-1.1 * lim, 1.1 * lim)
         for a in ax[:, 0]:
             a.legend(loc="upper right", fontsize=7, ncol=4)
         C.save_figure(fig, outp, f"fig{num}_motors_{rng.start + 1}-{rng.stop}.png", files, short=short)
@@ -238,8 +242,9 @@ def _figures(outp, rec, vel, acc, s2, c2, files, short=False):
     ax[2, 0].plot(t, acc["sihd2_cascade"][i], lw=0.7, label="SIHD-2 cascade")
     ax[2, 0].plot(t, acc["diop"][i], lw=0.8, label="Diop et al. (centred)")
     ax[2, 0].plot(t, m.acceleration[i], "k", lw=0.6, label="truth")
-    lo, hi = float(np.min(m.acceleration[i])), float(np.max(m.acceleration[i]))
-    ax[2, 0].set_ylim(lo - (hi - lo) - 0.1, hi + (hi - lo) + 0.1)
+    lim = max(float(np.max(np.abs(m.acceleration[i]))),
+              float(np.nanpercentile(np.abs(acc["sihd2_cascade"][i]), 99.5)))
+    ax[2, 0].set_ylim(-1.1 * lim, 1.1 * lim)
     for a in ax[:, 0]:
         for x in WINDOW:
             a.axvline(x, color="k", ls="--", lw=0.6)

@@ -503,3 +503,16 @@ def test_threads_give_identical_results():
     for th in threads:
         th.join()
     assert all(same(r, ref) for r in results)
+
+
+@pytest.mark.parametrize("name", list(CASCADES))
+def test_streaming_cascade_with_dt_equals_batch_with_t(name):
+    n = 150
+    y = signal(n, (2,), nan_at=(30,))
+    t = 3.0 + np.cumsum(np.random.default_rng(4).uniform(0.5, 1.5, n)) * H
+    r = homodiff.cascade(y, t=t, stages=CASCADES[name])
+    c = homodiff.Cascade(h=H, stages=CASCADES[name], channels=2)
+    outs = [np.stack(c.update(y[:, k], dt=None if k == 0 else t[k] - t[k - 1]).derivatives)
+            for k in range(n)]
+    assert same(np.stack(outs, axis=-1), np.stack(r.derivatives))
+    assert same(c.state.z2, r.state.z2) and same(c.state.gap, r.state.gap)

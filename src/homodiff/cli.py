@@ -275,13 +275,22 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("methods", help="list the methods, their parameters and seed equations")
     p.add_argument("--json", action="store_true", help="print JSON")
 
-    p = sub.add_parser("reproduce", help="reproduce a seed's experiment "
-                       "(simulated test bench)")
-    p.add_argument("experiment", choices=("pneumatic", "craft"))
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--out", "-o", metavar="DIR", default=None, help="output folder")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--short", action="store_true", help="a short run (seconds)")
+    p = sub.add_parser("reproduce", help="reproduce a seed's experiment on the simulated "
+                       "test bench ([P] pneumatic actuator, [S]/[M] CRAFT)")
+    rsub = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", parser_class=_Parser,
+                            required=True)
+    for exp, what in (("pneumatic", "[P] Tables I-II and figures, pneumatic actuator"),
+                      ("craft", "[S] noise table, [M] Figs. 4-7, CRAFT robot")):
+        e = rsub.add_parser(exp, help=what)
+        mod = _reproduce_module(exp)
+        if mod is not None and hasattr(mod, "add_arguments"):
+            mod.add_arguments(e)
+        else:
+            e.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+            e.add_argument("--out", "-o", metavar="DIR", default=f"reproduce-{exp}",
+                           help="output folder")
+            e.add_argument("--json", action="store_true", help="print the result as JSON")
+            e.add_argument("--short", action="store_true", help="a short run (seconds)")
     return parser
 
 
@@ -313,6 +322,10 @@ def load_config(path: str, allowed: set) -> dict:
         if m:
             line = int(m.group(1))
             msg = msg[:m.start()].strip()
+        elif "(at end of document)" in msg:
+            with open(path, "rb") as f:
+                line = max(1, f.read().rstrip(b"\r\n").count(b"\n") + 1)
+            msg = msg.replace("(at end of document)", "at the end of the file").strip()
         raise InputError(path, f"malformed TOML: {msg}", line=line) from None
     for key in data:
         if key not in allowed:
@@ -889,7 +902,7 @@ def cmd_methods(args) -> int:
         print(json.dumps(out, indent=2))
         return EXIT_OK
     for m in METHODS.values():
-        print(f"{m.name:<9} {m.title}   [{m.seed}]")
+        print(f"{m.name:<9} {m.title}; seed: {m.seed}")
         if m.params:
             print("          " + ", ".join(f"{p}={m.defaults[p]:g} {PARAMS[p].range}"
                                            for p in m.params))
@@ -1065,26 +1078,29 @@ def _nan_to_none(o):
 
 # ------------------------------------------------------------ reproduce
 
-def cmd_reproduce(args) -> int:
-    name = f"homodiff.reproduce.{args.experiment}"
+def _reproduce_module(exp: str):
+    """homodiff.reproduce.<exp>, or None if this installation lacks it."""
+    name = f"homodiff.reproduce.{exp}"
     try:
-        mod = importlib.import_module(name)
+        return importlib.import_module(name)
     except ModuleNotFoundError as exc:
         if exc.name and (exc.name == name or name.startswith(exc.name + ".")):
-            print(f"homodiff: error: reproduce {args.experiment}: not available in this "
-                  f"version (module {name} is missing)", file=sys.stderr)
-            return EXIT_FAILURE
+            return None
         raise
-    kw: dict = {"seed": args.seed, "short": args.short,
-                "progress": sys.stderr.isatty()}
-    if args.out is not None:
-        kw["out"] = args.out
-    result = mod.run(**kw)
-    if args.json:
-        print(json.dumps(result, indent=2, default=_json_default))
-    elif isinstance(result, dict):
-        for k, v in result.items():
-            print(f"{k}: {v}")
+
+
+def cmd_reproduce(args) -> int:
+    mod = _reproduce_module(args.experiment)
+    if mod is None:
+        print(f"homodiff: error: reproduce {args.experiment}: not available in this "
+              f"installation (module homodiff.reproduce.{args.experiment} is missing)",
+              file=sys.stderr)
+        return EXIT_FAILURE
+    if hasattr(mod, "main"):
+        return int(mod.main(args) or 0)
+    result = mod.run(seed=args.seed, out=args.out, short=args.short,
+                     progress=sys.stderr.isatty())
+    print(json.dumps(result, indent=2, default=_json_default) if args.json else result)
     return EXIT_OK
 
 

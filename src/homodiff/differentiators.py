@@ -223,9 +223,9 @@ def _with_h(args: tuple, h: float) -> tuple:
 
 
 def _check_h(h: Any) -> float:
+    """h alone, checked by the C init (with bd, which reads nothing else)."""
     hv = _real("h", h)
-    if not (math.isfinite(hv) and hv > 0.0):
-        raise ValueError(f"h must be in (0, inf), got {h!r}")
+    _raise_status(_core.diff_check(_METHOD_ID["bd"], hv, 0.0, 0.0, 0.0, 0.0, 0.0), {"h": hv})
     return hv
 
 

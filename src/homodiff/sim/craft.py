@@ -374,6 +374,7 @@ class CraftRecording:
 
     def summary(self) -> dict:
         tn = self.tensions[self.feasible]
+        tn = tn[np.all(np.isfinite(tn), 1)]           # rows not computed (tension_every > 1)
         return {
             "samples": int(self.t.size), "h": self.params.h,
             "feasible_share": float(np.mean(self.feasible)),
@@ -392,8 +393,9 @@ def simulate(duration: float = 70.0, *, params: CraftParameters | None = None, s
     pose = (x, y, z, roll, pitch, yaw) of shape (n, 6) (default:
     ``default_trajectory``: three motions, abrupt stop at 60 s); ``external(t) -> w_e`` (n, 6),
     default none. Tensions are distributed every ``tension_every`` samples
-    (the motor angles do not depend on them; others are NaN and counted
-    feasible only where computed). ``seed`` drives the encoder noise."""
+    (the motor angles do not depend on them): the samples in between have
+    NaN tensions and take the feasibility verdict of the computed sample
+    before them. ``seed`` drives the encoder noise."""
     params = CraftParameters() if params is None else params
     duration = float(duration)
     if not (duration > params.h and math.isfinite(duration)):

@@ -176,8 +176,12 @@ def equilibrium(prm: PneumaticParameters, y: float = 0.0, f_ext: float | None = 
         _, _, dpP, dpN = derivatives((y, 0.0, pP, pN), u, f, prm)
         return [dpP / 1e5, dpN / 1e5, (prm.area * (pP - pN) - f) / 100.0]
 
-    sol = scipy.optimize.fsolve(res, [mid / 1e5 + 0.5 * f / prm.area / 1e5,
-                                      mid / 1e5 - 0.5 * f / prm.area / 1e5, 0.0], xtol=1e-13)
+    sol, info, ier, msg = scipy.optimize.fsolve(
+        res, [mid / 1e5 + 0.5 * f / prm.area / 1e5, mid / 1e5 - 0.5 * f / prm.area / 1e5, 0.0],
+        xtol=1e-13, full_output=True)
+    if ier != 1 or not (prm.p_exhaust < sol[0] * 1e5 < prm.p_supply
+                        and prm.p_exhaust < sol[1] * 1e5 < prm.p_supply and abs(sol[2]) <= 1):
+        raise RuntimeError(f"equilibrium: no rest state found at y={y}, f_ext={f} ({msg})")
     return sol[0] * 1e5, sol[1] * 1e5, float(sol[2])
 
 

@@ -116,7 +116,8 @@ def test_default_scenario_stops_at_60s_with_a_velocity_jump(default_run):
     assert np.all(np.abs(np.diff(m.position[:, k - 2:k + 2], axis=1)) < 1e-2)  # position continuous
     # the platform crosses the seeds' 29-31 s window at constant speed
     w = (default_run.t >= 29.0) & (default_run.t <= 31.0)
-    assert np.ptp(default_run.twist[w], axis=0).max() == 0 and np.abs(default_run.twist[w]).max() > 0.01
+    lin = default_run.twist[w, :3]          # (the angular velocity of constant Euler rates varies)
+    assert np.ptp(lin, axis=0).max() == 0 and np.abs(lin).max() > 0.01
     # the eight motors all move (suspended crossed layout)
     assert np.all(np.ptp(m.position, axis=1) > 0.5)
 

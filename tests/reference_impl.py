@@ -343,21 +343,24 @@ class Differentiator:
 class Cascade:
     """Stage i reads stage i-1's z2 ([P] Fig. 1, [M] Fig. 3)."""
 
-    def __init__(self, stages, kernel=kernel):
+    def __init__(self, stages, kernel=kernel, nudge=None):
+        """``nudge``: optional ``f(x)`` applied to the input of every stage
+        (the tests measure the conditioning of a case with it)."""
         stages = [s if isinstance(s, Params) else make_params(s["method"], s) for s in stages]
         if not 1 <= len(stages) <= MAX_STAGES:
             raise ValueError(f"stages must have 1 to {MAX_STAGES} entries, got {len(stages)}")
         if any(s.h != stages[0].h for s in stages):
             raise ValueError("stages must share h")
         self.stages = [Differentiator(s, kernel=kernel) for s in stages]
+        self.nudge = nudge or (lambda x: x)
 
     def step(self, y: float, dt: float | None = None):
         """Returns [stage0 z1, stage0 z2, stage1 z2, ...]."""
-        z1, z2, ok = self.stages[0].step(y, dt)
+        z1, z2, ok = self.stages[0].step(self.nudge(y), dt)
         out = [z1, z2]
         for st in self.stages[1:]:
             # a sample rejected by stage 0 is rejected by every stage
-            _, z2, _ = st.step(z2 if ok else math.nan, dt)
+            _, z2, _ = st.step(self.nudge(z2) if ok else math.nan, dt)
             out.append(z2)
         return out
 

@@ -21,22 +21,23 @@ import generate
 import reference_impl as R
 
 # The contract (issue 2): the C core matches the straightforward
-# transcription to 1e-12 relative, i.e. |got - ref| <= REL_TOL * max(1, |ref|).
+# transcription to 1e-12 relative, i.e. |got - ref| <= REL_TOL * max(1, |ref|)
+# (applied as is to the vectors file, whose cases are chosen for it).
 REL_TOL = 1e-12
-# A derivative output also carries the rounding of its input divided by h per
-# stage (z2 += e/h with e one ulp off, which both arithmetics are entitled
-# to): this floor, in ulps of the largest |y|, times h^-order, absorbs that
-# and nothing else (it is below 1e-13 of any signal of the tests).
-ROUND_ULPS = 64
-# A random example is compared only where the transcription is well
-# conditioned: a second valid arithmetic (generate._run_alt: the C core's
-# power identity, simplified projector terms, roots one ulp off) must agree
-# with it to this share of the tolerance, and no decision may sit closer than
-# generate.MIN_DECISION_MARGIN to its threshold. Chattering, badly tuned
-# settings amplify any rounding difference exponentially; they are left out.
+# Random examples also get the rounding their own conditioning implies: two
+# valid arithmetics differ by a few ulps per step, which each stage divides
+# by h. Measured per output column as S = the largest change caused by moving
+# the input of every stage by one ulp (alternately up and down); the
+# tolerance adds SENS_FACTOR * S.
+SENS_FACTOR = 16.0
+# A random example is compared only where that model holds: a second valid
+# arithmetic (generate._run_alt: the C core's power identity, simplified
+# projector terms, roots one ulp off) must agree with the transcription to
+# this share of the tolerance, and no decision may sit closer than
+# generate.MIN_DECISION_MARGIN to its threshold.
 CONDITIONING_SHARE = 0.1
 # Random examples per property (the whole file stays well under 60 s).
-EXAMPLES = int(os.environ.get("HOMODIFF_HYPOTHESIS_EXAMPLES", "60"))
+EXAMPLES = int(os.environ.get("HOMODIFF_HYPOTHESIS_EXAMPLES", "100"))
 # Fixed example sequence by default (CI stable); HOMODIFF_HYPOTHESIS_RANDOM=1 explores.
 PROPS = settings(max_examples=EXAMPLES, deadline=None,
                  derandomize=os.environ.get("HOMODIFF_HYPOTHESIS_RANDOM") != "1",
@@ -74,47 +75,69 @@ def params_from_vector_stage(s: dict) -> R.Params:
     return R.Params(method=s["method"], **d)
 
 
-def assert_match(got_cols, ref_cols, y, h, what=""):
+def assert_match(got_cols, ref_cols, tols=None, what=""):
     """Every output column matches: NaN where the reference is NaN, else
-    |got - ref| <= REL_TOL max(1, |ref|) + ROUND_ULPS ulp(max|y|) / h^j."""
+    |got - ref| <= tol (default REL_TOL * max(1, |ref|))."""
+    assert len(got_cols) == len(ref_cols), what
     for j, (got, ref) in enumerate(zip(got_cols, ref_cols)):
         got = np.asarray(got, dtype=np.float64).ravel()
         ref = np.asarray(ref, dtype=np.float64)
         assert got.shape == ref.shape, (what, j)
         nan = np.isnan(ref)
         assert np.array_equal(np.isnan(got), nan), f"{what} out_{j}: NaN at other samples"
-        tol = tolerance(ref, y, h, j)
+        tol = REL_TOL * np.maximum(1.0, np.abs(ref)) if tols is None else tols[j]
         err = np.abs(got - ref)
         bad = np.flatnonzero(~nan & ~(err <= tol))
         if bad.size:
             i = int(bad[0])
             pytest.fail(f"{what} out_{j}[{i}]: package {got[i]!r} vs transcription {ref[i]!r} "
-                        f"(|diff| {err[i]:.3g} > tol {tol[i]:.3g}; {bad.size} samples off)")
+                        f"(|diff| {err[i]:.3g} > tol {np.broadcast_to(tol, ref.shape)[i]:.3g}; "
+                        f"{bad.size} samples off)")
 
 
-def tolerance(ref, y, h, j):
-    fin = [abs(v) for v in y if math.isfinite(v)]
-    yscale = max(fin) if fin else 1.0
-    return REL_TOL * np.maximum(1.0, np.abs(ref)) + ROUND_ULPS * np.spacing(yscale) / h ** j
+def _run(stages, y, dt, state=None, kernel=R.kernel, nudge=None):
+    c = R.Cascade(stages, kernel=kernel, nudge=nudge)
+    if state is not None:
+        c.stages[0].set_state(*state)
+    outs = [[] for _ in range(len(c.stages) + 1)]
+    for i, v in enumerate(y):
+        for col, x in zip(outs, c.step(v, None if dt is None else dt[i])):
+            col.append(x)
+    return [np.asarray(col) for col in outs]
 
 
-def well_conditioned(stages, y, dt, h, state=None):
-    """The transcription vs a second arithmetic (see CONDITIONING_SHARE);
-    state: optional (z1, z2, eps) start of a single differentiator."""
-    if state is None:
-        ref = R.run_cascade(stages, y, dt)
-    else:
-        ref = R.run(stages[0].method, stages[0], y, dt, state=state)
+def _ulp_nudge():
+    flip = [False]
+
+    def nudge(x):
+        if not math.isfinite(x):
+            return x
+        flip[0] = not flip[0]
+        return math.nextafter(x, math.inf if flip[0] else -math.inf)
+    return nudge
+
+
+def reference(stages, y, dt=None, state=None):
+    """(transcription's outputs, their tolerances) or None where the example
+    is ill-conditioned (see CONDITIONING_SHARE)."""
+    ref = _run(stages, y, dt, state)
+    pert = _run(stages, y, dt, state, nudge=_ulp_nudge())
     margins = generate._Margins()
-    alt = generate._run_alt(stages, y, dt, margins, state=state)
+
+    def alt_kernel(p, z1, z2, eps, yy, h):
+        return (*generate._alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
+
+    alt = _run(stages, y, dt, state, kernel=alt_kernel)
+    tols = []
+    for r, pc in zip(ref, pert):
+        sens = np.max(np.abs(pc - r), initial=0.0, where=~np.isnan(r))
+        tols.append(REL_TOL * np.maximum(1.0, np.abs(r)) + SENS_FACTOR * sens)
     if margins.worst < generate.MIN_DECISION_MARGIN:
-        return False
-    for j, (a, r) in enumerate(zip(alt, ref)):
-        a, r = np.asarray(a), np.asarray(r)
-        ok = np.isnan(r) | (np.abs(a - r) <= CONDITIONING_SHARE * tolerance(r, y, h, j))
-        if not ok.all():
-            return False
-    return True
+        return None
+    for a, r, tol in zip(alt, ref, tols):
+        if not (np.isnan(r) | (np.abs(a - r) <= CONDITIONING_SHARE * tol)).all():
+            return None
+    return ref, tols
 
 
 # ==========================================================================
@@ -346,15 +369,22 @@ def st_signal(draw, h, n_max=150, bad=True):
     return [float(v) for v in y]
 
 
+def expected(stages, y, dt=None, state=None):
+    """The transcription's outputs and tolerances; rejects an ill-conditioned
+    example (hypothesis draws another)."""
+    out = reference(stages, y, dt, state)
+    assume(out is not None)
+    return out
+
+
 @PROPS
 @given(data=st.data())
 def test_differentiate_matches_transcription(hd, data):
     p = data.draw(st_params())
     y = data.draw(st_signal(p.h))
-    assume(well_conditioned([p], y, None, p.h))
+    ref, tols = expected([p], y)
     r = hd.differentiate(np.array(y), p.h, method=p.method, **kwargs_of(p))
-    ref = R.run(p.method, p, y)
-    assert_match([r.position, r.velocity], ref, y, p.h, p)
+    assert_match([r.position, r.velocity], ref, tols, p)
     d = R.run_diag(p.method, p, y)
     assert int(r.diagnostics.steps) == d.steps and int(r.diagnostics.rejected) == d.rejected
     if p.method in R.PROJECTOR_METHODS and d.steps:
@@ -370,25 +400,29 @@ def test_timestamps_match_transcription(hd, data):
     jitter = data.draw(st.floats(0.0, 0.9))
     rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
     t = 3.0 + np.cumsum(p.h * (1.0 + jitter * rng.uniform(-1, 1, len(y))))
-    r = hd.differentiate(np.array(y), t=t, method=p.method, **kwargs_of(p))
     dt = [p.h] + [float(v) for v in np.diff(t)]  # the periods the package derives
-    assume(well_conditioned([p], y, dt, p.h * (1 - jitter)))
-    ref = R.run(p.method, p, y, dt=dt)
-    assert_match([r.position, r.velocity], ref, y, p.h * (1 - jitter), p)
+    ref, tols = expected([p], y, dt)
+    r = hd.differentiate(np.array(y), t=t, method=p.method, **kwargs_of(p))
+    assert_match([r.position, r.velocity], ref, tols, p)
 
 
 @PROPS
 @given(data=st.data())
 def test_cascade_matches_transcription(hd, data):
     h = 10.0 ** data.draw(st.floats(-2.5, -0.5))
-    k = data.draw(st.integers(1, 3))
+    k = data.draw(st.integers(1, R.MAX_STAGES))
     stages = [data.draw(st_params(h=h)) for _ in range(k)]
     y = data.draw(st_signal(h, n_max=120))
-    assume(well_conditioned(stages, y, None, h))
-    r = hd.cascade(np.array(y), h, stages=[stage_dict(s) for s in stages])
-    ref = R.run_cascade(stages, y)
+    if data.draw(st.booleans()):  # irregular timestamps
+        rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+        t = np.cumsum(h * rng.uniform(0.7, 1.3, len(y)))
+        dt, kw = [h] + [float(v) for v in np.diff(t)], dict(t=t)
+    else:
+        dt, kw = None, dict(h=h)
+    ref, tols = expected(stages, y, dt)
+    r = hd.cascade(np.array(y), stages=[stage_dict(s) for s in stages], **kw)
     assert len(r.derivatives) == k + 1
-    assert_match(r.derivatives, ref, y, h, [s.method for s in stages])
+    assert_match(r.derivatives, ref, tols, [s.method for s in stages])
     if k >= 2:
         assert np.array_equal(r.acceleration, r.derivatives[2], equal_nan=True)
 
@@ -398,24 +432,23 @@ def test_cascade_matches_transcription(hd, data):
 def test_streaming_matches_transcription(hd, data):
     p = data.draw(st_params())
     y = data.draw(st_signal(p.h, n_max=80))
-    use_dt = data.draw(st.booleans())
     rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
-    dt = [float(v) for v in p.h * rng.uniform(0.5, 1.5, len(y))] if use_dt else None
-    assume(well_conditioned([p], y, dt, p.h * (0.5 if use_dt else 1.0)))
+    dt = [float(v) for v in p.h * rng.uniform(0.5, 1.5, len(y))] if data.draw(st.booleans()) else None
+    y_next = 1.5 * next((v for v in reversed(y) if math.isfinite(v)), 1.0)
+    ref, tols = expected([p], y + [y_next], None if dt is None else dt + [p.h])
     obj = getattr(hd, STREAM_CLASS[p.method])(h=p.h, **kwargs_of(p))
     got = [obj.update(v, dt=None if dt is None else dt[i]) for i, v in enumerate(y)]
-    ref = R.run(p.method, p, y, dt=dt)
     cols = [[g.position for g in got], [g.velocity for g in got]]
-    assert_match(cols, ref, y, p.h * (0.5 if use_dt else 1.0), p)
-    # the streaming state continues a batch run exactly like the transcription
-    batch = hd.differentiate(np.array(y), p.h, method=p.method, **kwargs_of(p))
+    assert_match(cols, [c[:-1] for c in ref], [c[:-1] for c in tols], p)
+    # a streaming object started from a batch state continues it
+    batch = hd.differentiate(np.array(y), p.h, method=p.method, **kwargs_of(p)) if dt is None else \
+        hd.differentiate(np.array(y), t=np.cumsum(dt), method=p.method, **kwargs_of(p))
     obj2 = getattr(hd, STREAM_CLASS[p.method])(h=p.h, state=batch.state, **kwargs_of(p))
-    e = obj2.update(1.5 * (y[-1] if math.isfinite(y[-1]) else 0.0))
-    d = R.Differentiator(p)
-    for v in y:
-        d.step(v)
-    z1, z2, _ = d.step(1.5 * (y[-1] if math.isfinite(y[-1]) else 0.0))
-    assert_match([[e.position], [e.velocity]], [[z1], [z2]], y + [1.5 * abs(y[-1])], p.h, p)
+    e = obj2.update(y_next)
+    if dt is None:
+        assert_match([[e.position], [e.velocity]], [c[-1:] for c in ref], [c[-1:] for c in tols], p)
+    else:  # after timestamps the state continues at the nominal h
+        assert math.isfinite(e.velocity)
 
 
 @PROPS
@@ -426,17 +459,17 @@ def test_sidl_from_a_given_state(hd, data):
     y = data.draw(st_signal(p.h, bad=False))
     eps = data.draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** data.draw(st.floats(-6.0, 0.0))
     z2 = data.draw(st.floats(-5.0, 5.0))
-    assume(well_conditioned([p], y[1:] or [y[0]], None, p.h, state=(y[0] - eps, z2, eps)))
+    start = (y[0] - eps, z2, eps)
+    ref, tols = expected([p], y, None, start)
     first = hd.differentiate(np.array(y[:1]), p.h, method="sidl", **kwargs_of(p))
-    state = dataclasses.replace(first.state, z1=np.float64(y[0] - eps), z2=np.float64(z2),
+    state = dataclasses.replace(first.state, z1=np.float64(start[0]), z2=np.float64(z2),
                                 eps=np.float64(eps))
-    r = hd.differentiate(np.array(y[1:] or [y[0]]), p.h, method="sidl", state=state, **kwargs_of(p))
-    ref = R.run("sidl", p, y[1:] or [y[0]], state=(y[0] - eps, z2, eps))
-    assert_match([r.position, r.velocity], ref, y, p.h, p)
+    r = hd.differentiate(np.array(y), p.h, method="sidl", state=state, **kwargs_of(p))
+    assert_match([r.position, r.velocity], ref, tols, p)
 
 
 # ==========================================================================
-# Part 3: the vectors file through the package
+# Part 3: the vectors file through the package (REL_TOL, no allowance)
 
 def test_vectors_through_the_package(hd, vectors):
     n_batch = n_stream = 0
@@ -446,10 +479,10 @@ def test_vectors_through_the_package(hd, vectors):
         if not c["timestamps"]:
             if len(ps) == 1:
                 r = hd.differentiate(np.array(c["y"]), h, method=ps[0].method, **kwargs_of(ps[0]))
-                assert_match([r.position, r.velocity], c["out"], c["y"], h, c["name"])
+                assert_match([r.position, r.velocity], c["out"], what=c["name"])
             else:
                 r = hd.cascade(np.array(c["y"]), h, stages=[stage_dict(p) for p in ps])
-                assert_match(r.derivatives, c["out"], c["y"], h, c["name"])
+                assert_match(r.derivatives, c["out"], what=c["name"])
             n_batch += 1
         # every case sample by sample through the streaming classes, with the
         # file's periods; the package refuses a bad dt (ValueError) rather
@@ -466,6 +499,6 @@ def test_vectors_through_the_package(hd, vectors):
             dt = c["dt"][i] if c["timestamps"] and valid[i] else None
             e = obj.update(v, dt=dt)
             got.append([e.position, e.velocity] + (list(e.derivatives[2:]) if len(ps) > 1 else []))
-        assert_match(list(zip(*got)), c["out"], c["y"], h, c["name"] + " (streaming)")
+        assert_match(list(zip(*got)), c["out"], what=c["name"] + " (streaming)")
         n_stream += 1
     assert n_batch >= 40 and n_stream >= 60

@@ -19,7 +19,7 @@ import scipy.io
 
 hd = pytest.importorskip("homodiff", reason="homodiff is not importable (not built/installed)")
 from homodiff import metrics  # noqa: E402
-from homodiff.cli import CRAFT_DEFAULTS, METHODS  # noqa: E402
+from homodiff.cli import CRAFT_DEFAULTS, METHODS, PARAMS  # noqa: E402
 
 # Values written as CSV text and read back: Arrow prints doubles in their
 # shortest round-trip form, so the values must come back bit for bit.
@@ -119,6 +119,7 @@ def format_runs(tmp_path_factory):
 def test_every_format_gives_the_package_result(format_runs, case):
     (t, x, y), calls, runs = format_runs
     assert runs[case].returncode == 0, runs[case].stderr
+    assert runs[case].stderr == ""  # no progress bar when stderr is not a terminal
     args, d = calls[case]
     out = d / args[3]
     table = read(out)
@@ -200,6 +201,24 @@ def test_order2_stage2_parameters_and_config(tmp_path):
     np.testing.assert_array_equal(col(table, "x_acceleration"), want.acceleration)
 
 
+def test_time_units_and_timestamp_columns(tmp_path):
+    t, x, _ = signal(500)
+    ts = pa.array((t * 1e9).round().astype("int64"), pa.timestamp("ns"))
+    pq.write_table(pa.table({"stamp": ts, "x": x}), tmp_path / "a.parquet")
+    write(tmp_path / "b.csv", {"ms": t * 1e3, "x": x})
+    runs = homodiff_many([(["run", "a.parquet", "--time", "stamp", "-o", "a.csv", "-q"], tmp_path),
+                          (["run", "b.csv", "--time", "ms", "--time-unit", "ms", "-o", "b.csv.out.csv",
+                            "-q"], tmp_path)])
+    for p in runs:
+        assert p.returncode == 0, p.stderr
+    want = hd.differentiate(x, t=t, **SIHD2).velocity
+    # rounding t to whole ns / printing ms shifts each period by < 1e-12 s
+    TIME_ROUNDING_RTOL = 1e-6
+    for name in ("a.csv", "b.csv.out.csv"):
+        np.testing.assert_allclose(col(read(tmp_path / name), "x_velocity"), want,
+                                   rtol=TIME_ROUNDING_RTOL, atol=1e-9)
+
+
 def test_plot_writes_a_png(tmp_path):
     t, x, y = signal()
     write(tmp_path / "in.npz", {"t": t, "x": x, "y": y})
@@ -234,7 +253,10 @@ def _bad_files(d):
     (d / "key.toml").write_text('method = "sihd2"\nlamda1 = 3.0\n')
     (d / "range.toml").write_text('alpha = 0.3\n')
     pq.write_table(pa.table({"t": t, "x": x, "s": [f"a{i}" for i in range(N)]}), d / "s.parquet")
-    np.savez(d / "m.npz", time_s=t, x=x, mat=np.zeros((3, 3)))
+    np.savez(d / "m.npz", clock=t, x=x, mat=np.zeros((3, 3)))
+    (d / "ragged.csv").write_text("t,x\n0,1\n0.001,2\n0.002,3,4\n")
+    (d / "header.csv").write_text("t,x\n")
+    (d / "empty.csv").write_text("")
 
 
 BAD = [
@@ -264,6 +286,10 @@ BAD = [
     (["run", "m.npz", "-c", "mat", "--h", "0.001"], ["m.npz", "column 'mat'", "not a vector"]),
     (["run", "m.npz", "-c", "x"], ["m.npz", "no time column"]),
     (["run", "ok.xlsx"], ["ok.xlsx", "no such file"]),
+    (["run", "ragged.csv"], ["ragged.csv:4", "3 cells, the header has 2"]),
+    (["run", "header.csv"], ["header.csv", "no data rows"]),
+    (["run", "empty.csv"], ["empty.csv", "Empty CSV file"]),
+    (["run", "ok.csv", "--time-unit", "ms", "--h", "0.001"], ["--time-unit", "no time column"]),
     (["compare", "ok.csv", "-r", "nope"], ["ok.csv", "column 'nope'"]),
     (["compare", "ok.csv", "-r", "x", "--methods", "bd,foo"], ["unknown method 'foo'"]),
 ]
@@ -340,6 +366,8 @@ def test_methods_lists_all_nine_consistently_with_the_core():
         assert ("lambda1" in names) == info["uses_gains"]
         assert ("theta" in names) == info["uses_theta"]
         assert m["seed"]
+    for name, info in PARAMS.items():
+        assert info.range == hd.PARAMETER_RANGES[name], name
     text = homodiff("methods", check=0).stdout
     assert "[S] eq. 12-13, 15; [M] eq. 23-27" in text and "[P] eq. 10-12" in text
 

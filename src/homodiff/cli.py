@@ -209,9 +209,16 @@ def _add_time_flags(p):
     g = p.add_argument_group("time")
     g.add_argument("--time", "-t", metavar="COL",
                    help="time column [s] (irregular sampling allowed; it must increase). "
-                        "Default: a column named t or time, if any")
+                        "Default: a column named t, time, time_s or timestamp, if any")
+    g.add_argument("--time-unit", choices=("s", "ms", "us", "ns"),
+                   help="unit of a numeric time column (default s); timestamp columns "
+                        "(Parquet) are converted to seconds")
     g.add_argument("--h", type=_number("h"), metavar="SECONDS",
                    help="sampling period instead of a time column")
+
+
+FILE_HELP = ("CSV (.csv, .tsv, .txt; also .gz, .bz2), Parquet (.parquet, .pq), "
+             "NPZ (.npz) or MAT v5 (.mat)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -230,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the table as JSON")
 
     p = sub.add_parser("run", help="differentiate columns of a CSV/Parquet/NPZ/MAT file")
-    p.add_argument("file", metavar="FILE")
+    p.add_argument("file", metavar="FILE", help=FILE_HELP)
     p.add_argument("--columns", "-c", metavar="A,B,...",
                    help="columns to differentiate (default: every numeric column but time)")
     p.add_argument("--output", "-o", metavar="OUT.csv|OUT.parquet",
@@ -253,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_param_flags(p)
 
     p = sub.add_parser("compare", help="metrics of several methods against a reference column")
-    p.add_argument("file", metavar="FILE")
+    p.add_argument("file", metavar="FILE", help=FILE_HELP)
     p.add_argument("--reference", "-r", required=True, metavar="COL",
                    help="reference velocity column")
     p.add_argument("--reference-file", metavar="FILE2",
@@ -296,9 +303,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ------------------------------------------------------------ config (TOML)
 
-RUN_KEYS = {"method", "lambda1", "lambda2", "alpha", "mu", "theta", "h", "time",
+RUN_KEYS = {"method", "lambda1", "lambda2", "alpha", "mu", "theta", "h", "time", "time_unit",
             "columns", "order", "stage2", "chunk_size"}
-COMPARE_KEYS = {"lambda1", "lambda2", "alpha", "mu", "theta", "h", "time",
+COMPARE_KEYS = {"lambda1", "lambda2", "alpha", "mu", "theta", "h", "time", "time_unit",
                 "column", "methods", "params"}
 STAGE_KEYS = {"method", "lambda1", "lambda2", "alpha", "mu", "theta"}
 
@@ -456,15 +463,33 @@ def _resolve_time(reader, time_col, h, where_flag="--time"):
         raise UsageError("--time and --h: give one of them, not both")
     if time_col is None and h is None:
         for name in reader.columns:
-            if name.lower() in ("t", "time"):
+            if name.lower() in ("t", "time", "time_s", "timestamp"):
                 reader.require(name, "time column")
                 return name, None
-        raise InputError(reader.path, "no time column named t or time: give --time COL "
-                         "or --h SECONDS")
+        raise InputError(reader.path, "no time column named t, time, time_s or timestamp: "
+                         "give --time COL or --h SECONDS")
     if time_col is not None:
         reader.require(time_col, "time column")
         return time_col, None
     return None, PARAMS["h"].check(h, "--h")
+
+
+TIME_SCALES = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+
+
+def _time_scale(args, cfg, cpath, reader, time_col) -> float:
+    """Seconds per unit of the time column (--time-unit / time_unit)."""
+    unit = args.time_unit if args.time_unit is not None else cfg.get("time_unit")
+    if unit is None:
+        return 1.0
+    if unit not in TIME_SCALES:
+        raise UsageError(f"time_unit ({cpath}): must be one of {', '.join(TIME_SCALES)}, "
+                         f"got {unit!r}")
+    if time_col is None:
+        raise UsageError("--time-unit: there is no time column (--h is in seconds)")
+    if time_col in reader.timelike:
+        return 1.0  # timestamps carry their unit
+    return TIME_SCALES[unit]
 
 
 def _check_time(reader, t: np.ndarray, t_prev, row0: int, name: str):
@@ -497,6 +522,10 @@ def cmd_run(args) -> int:
     stage1 = method_params(method if isinstance(method, str) else repr(method), given,
                            "--config " + cpath if args.method is None and "method" in cfg
                            else "")
+    ignored = sorted(k for k, v in given.items() if v is not None and k not in stage1)
+    if ignored:
+        print(f"homodiff: note: method {stage1['method']} does not use "
+              f"{', '.join(ignored)} (ignored)", file=sys.stderr)
     order = args.order or cfg.get("order") or 1
     if order not in (1, 2):
         raise UsageError(f"order ({cpath}): must be 1 or 2, got {order!r}")
@@ -577,6 +606,7 @@ def cmd_run(args) -> int:
                     raise hio.InputError(src, f"the output column '{c + s}' already "
                                          "exists in the input", column=c + s)
 
+        tscale = _time_scale(args, cfg, cpath, reader, time_col)
         channels = {c: Channel(stages, h) for c in columns}
         plot = _Decimator(PLOT_MAX_POINTS) if args.plot else None
         rows = 0
@@ -593,7 +623,7 @@ def cmd_run(args) -> int:
                 n = batch.num_rows
                 t = None
                 if time_col is not None:
-                    t = hio.column_as_float(batch, time_col)
+                    t = hio.column_as_float(batch, time_col) * tscale
                     d = _check_time(reader, t, t_prev, rows, time_col)
                     if d.size:
                         periods = [min(periods[0], float(d.min())), max(periods[1], float(d.max()))]
@@ -829,7 +859,7 @@ def cmd_compare(args) -> int:
     if y.size == 0:
         raise hio.InputError(args.file, "holds no data rows")
     if time_col is not None:
-        t = data[time_col]
+        t = data[time_col] * _time_scale(args, cfg, cpath, reader, time_col)
 
         class _Where:  # location of a bad time stamp, for _check_time
             path = args.file

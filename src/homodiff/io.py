@@ -108,9 +108,21 @@ def _is_numeric(type_: pa.DataType) -> bool:
             or pa.types.is_decimal(type_))
 
 
+_TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+
+
+def _is_timelike(type_: pa.DataType) -> bool:
+    return pa.types.is_timestamp(type_) or pa.types.is_duration(type_)
+
+
 def column_as_float(batch: pa.RecordBatch, name: str) -> np.ndarray:
-    """A numeric column of ``batch`` as a float64 array, missing values as NaN."""
+    """A numeric column of ``batch`` as a float64 array, missing values as NaN.
+    Timestamp and duration columns are converted to seconds (since the epoch
+    for a timestamp)."""
     col = batch.column(batch.schema.get_field_index(name))
+    if _is_timelike(col.type):
+        ticks = col.cast(pa.int64()).to_numpy(zero_copy_only=False).astype(np.float64)
+        return ticks * _TIME_UNITS[col.type.unit]
     if not pa.types.is_float64(col.type):
         col = col.cast(pa.float64())
     return col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
@@ -127,6 +139,7 @@ class TableReader:
         self.numeric: set[str] = set()     # the numeric ones
         self.why_not: dict[str, str] = {}  # name -> why it cannot be used
         self.num_rows: int | None = None   # None if unknown before reading
+        self.timelike: set[str] = set()    # timestamp/duration: usable as time only
 
     # -- to be provided by each format --
     def iter_batches(self, chunk_rows: int) -> Iterator[pa.RecordBatch]:
@@ -138,8 +151,9 @@ class TableReader:
 
     # -- shared --
     def require(self, name: str, role: str = "column") -> None:
-        """Raise InputError unless ``name`` is a usable numeric column."""
-        if name in self.numeric:
+        """Raise InputError unless ``name`` is a usable numeric column (or,
+        for ``role='time column'``, a timestamp or duration column)."""
+        if name in self.numeric or (role == "time column" and name in self.timelike):
             return
         if name in self.why_not:
             raise InputError(self.path, self.why_not[name], column=name)
@@ -205,7 +219,8 @@ class CSVReader(TableReader):
                 except StopIteration:
                     first = None
         except pa.ArrowInvalid as exc:
-            raise InputError(path, f"cannot read as CSV: {_arrow_msg(exc)}") from None
+            self.columns = []
+            self._raise_bad(exc)
         except pa.ArrowException as exc:  # e.g. a truncated .gz
             raise InputError(path, f"cannot read: {_arrow_msg(exc)}") from None
         names = schema.names
@@ -243,9 +258,11 @@ class CSVReader(TableReader):
         return opener(self.path, "rt", newline="", encoding="utf-8",
                       errors="replace")
 
-    def _scan_bad(self, names: Sequence[str]):
+    def _scan_bad(self, names: Sequence[str], *, shape: bool = False):
         """First (line, column, value) whose cell in ``names`` is not a
-        number, scanning the text with the csv module; None if none found."""
+        number, scanning the text with the csv module; with ``shape``, a row
+        with another number of cells than the header gives (line, None,
+        count). None if nothing is found."""
         nulls = set(CSV_NULL_VALUES)
         with self._open_text() as f:
             reader = csv.reader(f, delimiter=self.delimiter)
@@ -254,6 +271,8 @@ class CSVReader(TableReader):
                 return None
             idx = [(header.index(n), n) for n in names if n in header]
             for row in reader:
+                if shape and len(row) != len(header) and row:
+                    return reader.line_num, None, len(row)
                 for i, n in idx:
                     cell = row[i].strip() if i < len(row) else ""
                     if cell in nulls:
@@ -296,12 +315,19 @@ class CSVReader(TableReader):
         return _rechunk(raw(), chunk_rows, self.schema)
 
     def _raise_bad(self, exc: Exception):
-        found = self._scan_bad(sorted(self.numeric, key=self.columns.index))
+        found = self._scan_bad(sorted(self.numeric, key=self.columns.index), shape=True)
         if found is not None:
             line, name, value = found
+            if name is None:
+                raise InputError(self.path, f"{value} cells, the header has "
+                                 f"{self._header_len()}", line=line) from None
             raise InputError(self.path, f"non-numeric value {value!r}",
                              line=line, column=name) from None
         raise InputError(self.path, f"cannot read as CSV: {_arrow_msg(exc)}") from None
+
+    def _header_len(self) -> int:
+        with self._open_text() as f:
+            return len(next(csv.reader(f, delimiter=self.delimiter), []))
 
     def where(self, row0: int) -> dict:
         # Header is line 1; exact unless a quoted cell spans several lines.
@@ -342,6 +368,8 @@ class ParquetReader(TableReader):
             if _is_numeric(field.type):
                 self.numeric.add(field.name)
             else:
+                if _is_timelike(field.type):
+                    self.timelike.add(field.name)
                 self.why_not[field.name] = f"column is not numeric (type {field.type})"
         self.num_rows = self._file.metadata.num_rows
 

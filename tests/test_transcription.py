@@ -36,6 +36,10 @@ SENS_FACTOR = 16.0
 # this share of the tolerance, and no decision may sit closer than
 # generate.MIN_DECISION_MARGIN to its threshold.
 CONDITIONING_SHARE = 0.1
+# ... and only where the measured allowance stays below this share of
+# max(1, |ref|) at every sample: beyond, the setting is chaotic (a diverging
+# or chattering scheme) and a comparison would say little.
+MAX_ALLOWANCE = 1e-9
 # Random examples per property (the whole file stays well under 60 s).
 EXAMPLES = int(os.environ.get("HOMODIFF_HYPOTHESIS_EXAMPLES", "100"))
 # Fixed example sequence by default (CI stable); HOMODIFF_HYPOTHESIS_RANDOM=1 explores.
@@ -130,7 +134,11 @@ def reference(stages, y, dt=None, state=None):
     alt = _run(stages, y, dt, state, kernel=alt_kernel)
     tols = []
     for r, pc in zip(ref, pert):
-        sens = np.max(np.abs(pc - r), initial=0.0, where=~np.isnan(r))
+        fin = ~np.isnan(r)
+        sens = np.max(np.abs(pc - r), initial=0.0, where=fin)
+        scale = np.maximum(1.0, np.abs(r[fin]))
+        if (SENS_FACTOR * sens > MAX_ALLOWANCE * scale).any():
+            return None
         tols.append(REL_TOL * np.maximum(1.0, np.abs(r)) + SENS_FACTOR * sens)
     if margins.worst < generate.MIN_DECISION_MARGIN:
         return None

@@ -3,7 +3,9 @@
 This is the *straightforward* transcription the C core must match to 1e-12
 relative: scalar loops, the `math` module, and the literal powers of the
 equations (``abs(e) ** alpha`` ...), where the C core uses the faster identity
-``a = |e|^(1-alpha)``.  Root solves are done by bisection to the last ulp.
+``a = |e|^(1-alpha)``.  Root solves are done by bisection to the last ulp
+(on ``ln r`` for a root below the normal range, see :func:`root_powers`); the
+alpha = 0.5 closed forms use the cancellation-free quadratic root.
 
 Seeds (``/work/shared/seeds``, written out in ``/work/shared/methods.md``):
   [S] slides (SIHD-1 / SIHD-2 on CRAFT), [M] Mechanics & Industry 2024 paper,
@@ -134,8 +136,12 @@ class Params:
         return self.lambda2 * self.mu * self.mu
 
 
+def _real(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _positive(name, v):
-    if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+    if not (_real(v) and math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be in (0, inf), got {v!r}")
 
 
@@ -149,10 +155,10 @@ def validate(p: Params) -> None:
         _positive("lambda1", p.lambda1)
         _positive("lambda2", p.lambda2)
         _positive("mu", p.mu)
-        if not (isinstance(p.alpha, (int, float)) and 0.5 <= p.alpha <= 1.0):
+        if not (_real(p.alpha) and 0.5 <= p.alpha <= 1.0):
             raise ValueError(f"alpha must be in [0.5, 1], got {p.alpha!r}")
     if p.method in THETA_METHODS:
-        if not (isinstance(p.theta, (int, float)) and 0.0 <= p.theta < 1.0):
+        if not (_real(p.theta) and 0.0 <= p.theta < 1.0):
             raise ValueError(f"theta must be in [0, 1), got {p.theta!r}")
 
 

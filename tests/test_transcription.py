@@ -31,7 +31,7 @@ REL_TOL = 1e-12
 # tolerance adds SENS_FACTOR * S.
 SENS_FACTOR = 16.0
 # A random example is compared only where that model holds: a second valid
-# arithmetic (generate._run_alt: the C core's power identity, simplified
+# arithmetic (generate.run_alt: the C core's power identity, simplified
 # projector terms, roots one ulp off) must agree with the transcription to
 # this share of the tolerance, and no decision may sit closer than
 # generate.MIN_DECISION_MARGIN to its threshold.
@@ -124,14 +124,17 @@ def _ulp_nudge():
 def reference(stages, y, dt=None, state=None):
     """(transcription's outputs, their tolerances) or None where the example
     is ill-conditioned (see CONDITIONING_SHARE)."""
-    ref = _run(stages, y, dt, state)
-    pert = _run(stages, y, dt, state, nudge=_ulp_nudge())
-    margins = generate._Margins()
+    margins = generate.Margins()
 
     def alt_kernel(p, z1, z2, eps, yy, h):
-        return (*generate._alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
+        return (*generate.alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
 
-    alt = _run(stages, y, dt, state, kernel=alt_kernel)
+    try:
+        ref = _run(stages, y, dt, state)
+        pert = _run(stages, y, dt, state, nudge=_ulp_nudge())
+        alt = _run(stages, y, dt, state, kernel=alt_kernel)
+    except OverflowError:  # diverges (the C core saturates): not comparable
+        return None
     tols = []
     for r, pc in zip(ref, pert):
         fin = ~np.isnan(r)

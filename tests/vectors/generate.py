@@ -298,7 +298,7 @@ def build_cases():
 
 # ---------------------------------------------------------------- guards
 
-class _Margins:
+class Margins:
     """Collects the smallest relative margin of the output-changing decisions."""
 
     def __init__(self):
@@ -310,7 +310,7 @@ class _Margins:
         self.worst = min(self.worst, abs(value - threshold) / threshold)
 
 
-def _alt_kernel(p, z1, z2, eps, y, h, margins):
+def alt_kernel(p, z1, z2, eps, y, h, margins):
     """The same recursions in the C core's arithmetic (see module doc)."""
     k1, k2, a, th = p.k1, p.k2, p.alpha, p.theta
     m = p.method
@@ -388,11 +388,11 @@ def _alt_kernel(p, z1, z2, eps, y, h, margins):
     return z1n, z2n, eps
 
 
-def _run_alt(stages, y, dt, margins, state=None):
+def run_alt(stages, y, dt, margins, state=None):
     """run_cascade with the alternative kernel (same rejection rule);
     state: optional (z1, z2, eps) start of a single differentiator."""
     def alt(p, z1, z2, eps, yy, h):
-        return (*_alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
+        return (*alt_kernel(p, z1, z2, eps, yy, h, margins), False, False)
 
     c = R.Cascade(stages, kernel=alt)
     if state is not None:
@@ -405,8 +405,8 @@ def _run_alt(stages, y, dt, margins, state=None):
 
 
 def check_case(name, stages, y, dt, outs):
-    margins = _Margins()
-    alt = _run_alt(stages, y, dt, margins)
+    margins = Margins()
+    alt = run_alt(stages, y, dt, margins)
     if margins.worst < MIN_DECISION_MARGIN:
         raise RuntimeError(f"case {name}: a decision sits {margins.worst:.3g} (relative) from its threshold")
     for j, (a_col, r_col) in enumerate(zip(alt, outs)):

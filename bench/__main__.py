@@ -34,8 +34,8 @@ def _config(args) -> dict:
     if args.large:
         cases.append(("sihd2", 10**8))
     return {"c_n": 131072, "c_reps": reps, "c_n_mem": 1 << 24,
-            "batch_cases": cases, "batch_reps": max(3, reps - 2),
-            "stream_n": 200000, "stream_reps": 5, "pyloop_n": 20000, "pyloop_reps": 3,
+            "batch_cases": cases, "batch_reps": 3 if reps <= 5 else 5,
+            "stream_n": 200000, "stream_reps": 5, "pyloop_n": 100000, "pyloop_reps": 3,
             "guard_n": 5000, "peer_sizes": [1000, 10000, 100000, 1000000], "peer_reps": 3,
             "peer_budget": 8.0, "accuracy_workers": 2}
 
@@ -124,6 +124,7 @@ def main(argv=None) -> int:
         print(f"bench: FAILED: {exc}", file=sys.stderr)
         return 1
     result["seconds"] = time.perf_counter() - t_all
+    result["machine"]["load_average_at_end"] = env.load_average()
     result = _clean(result)
     (out / "benchmarks.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     (out / "benchmarks.md").write_text(report.markdown(result), encoding="utf-8")

@@ -88,7 +88,8 @@ def vel_metrics(sig, v) -> dict:
     sel = (t >= _window(sig)[0]) & (t <= _window(sig)[1])
     if not np.all(np.isfinite(v[sel])):
         return {"rmse": math.inf, "lag": math.nan, "noise": math.nan}
-    rmse = float(M.rmse(v, sig.velocity, t=t, window=_window(sig)))
+    with np.errstate(all="ignore"):
+        rmse = float(M.rmse(v, sig.velocity, t=t, window=_window(sig)))
     ve, vt = v[sel], sig.velocity[sel]
     max_lag = int(min(MAX_LAG / sig.h, ve.size // 4))
     lag = int(M.best_lag(ve, vt, max_lag=max_lag)) if max_lag >= 1 else 0
@@ -105,7 +106,8 @@ def acc_rmse(sig, a) -> float:
     sel = (sig.t >= _window(sig)[0]) & (sig.t <= _window(sig)[1])
     if not np.all(np.isfinite(a[sel])):
         return math.inf
-    return float(M.rmse(a, sig.acceleration, t=sig.t, window=_window(sig)))
+    with np.errstate(all="ignore"):
+        return float(M.rmse(a, sig.acceleration, t=sig.t, window=_window(sig)))
 
 
 def _cost(x) -> float:
@@ -168,8 +170,9 @@ def vel_metrics_fast(sig, v) -> float:
     """Velocity RMSE over the metric window (the tuning objective)."""
     v = np.asarray(v)
     sel = (sig.t >= _window(sig)[0]) & (sig.t <= _window(sig)[1])
-    d = v[sel] - sig.velocity[sel]
-    return float(np.sqrt(np.mean(d * d))) if np.all(np.isfinite(d)) else math.inf
+    with np.errstate(all="ignore"):
+        d = v[sel] - sig.velocity[sel]
+        return float(np.sqrt(np.mean(d * d))) if np.all(np.isfinite(d)) else math.inf
 
 
 # ---- tuning of the others -------------------------------------------------------
@@ -322,12 +325,16 @@ def _run_problem(job) -> list[dict]:
                                  **evaluate(e, prob, pa, None,
                                             ({"method": m, **pa}, {"method": m, **pb}))})
             else:
-                vp, ap, how = tune_other(e, tsig, prob, budget)
-                if vp is None and ap is None:
-                    rows.append({**base, "params_kind": "tuned", "skipped": how})
-                else:
-                    rows.append({**base, "params_kind": "tuned", "params": vp,
-                                 "acc_params": ap, "tuning": how, **evaluate(e, prob, vp, ap)})
+                with P.time_limit(budget["peer_seconds"]):
+                    vp, ap, how = tune_other(e, tsig, prob, budget)
+                    if vp is None and ap is None:
+                        rows.append({**base, "params_kind": "tuned", "skipped": how})
+                    else:
+                        rows.append({**base, "params_kind": "tuned", "params": vp,
+                                     "acc_params": ap, "tuning": how, **evaluate(e, prob, vp, ap)})
+        except P.CallTimeout:
+            rows.append({**base, "params_kind": "tuned",
+                         "error": f"tuning + evaluation timed out (> {budget['peer_seconds']:g} s)"})
         except Exception as exc:  # noqa: BLE001 - a failing peer is reported, not fatal
             if e.package == "homodiff":
                 raise
@@ -340,7 +347,10 @@ def _run_problem(job) -> list[dict]:
 def run(smoke: bool, log=print, workers: int = 1) -> dict:
     _SMOKE["on"] = smoke
     budget = {"smoke": smoke, "de_maxiter": 2 if smoke else 12, "de_popsize": 3 if smoke else 6,
-              "pnd_maxiter": 2 if smoke else 4}
+              "pnd_maxiter": 2 if smoke else 4,
+              # per estimator and problem (tuning + 3 evaluations): a peer whose cost
+              # explodes (e.g. splinediff on quantised data) is stopped and reported
+              "peer_seconds": 10.0 if smoke else 60.0}
     ests = P.estimators()
     if smoke:  # every kind of code path, few estimators
         keep = ("homodiff sihd2", "homodiff bd", "reference.savgol_causal", "reference.kalman",
@@ -366,5 +376,5 @@ def run(smoke: bool, log=print, workers: int = 1) -> dict:
             log(f"  accuracy {job[0].name}: done ({time.perf_counter() - t_start:.0f} s)")
     rows = [r for part in parts for r in part]
     return {"problems": [p.name for p in problem_set(smoke)], "eval_seeds": list(EVAL_SEEDS),
-            "tune_seed": TUNE_SEED, "skip_start_s": SKIP_START, "skip_end_s": SKIP_END,
+            "tune_seed": TUNE_SEED, "max_lag_s": MAX_LAG, "skip_start_s": SKIP_START, "skip_end_s": SKIP_END,
             "encoder": ENCODER, "rows": rows}

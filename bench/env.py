@@ -51,7 +51,12 @@ def machine(root: str) -> dict:
         warnings.simplefilter("ignore")
         versions = {m: _version(m) for m in
                     ("homodiff", "numpy", "scipy", "pynumdiff", "derivative")}
+    try:
+        load = [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        load = None
     return {
+        "load_average_1_5_15min": load,
         "date_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "cpu": _cpu_model(),
         "cores": os.cpu_count(),
@@ -61,3 +66,10 @@ def machine(root: str) -> dict:
         "versions": versions,
         "git_commit": _git_commit(root),
     }
+
+
+def load_average():
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return None

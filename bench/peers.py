@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import signal
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -26,6 +27,26 @@ def quiet():
         warnings.simplefilter("ignore")
         with np.errstate(all="ignore"):
             yield
+
+
+class CallTimeout(Exception):
+    """A peer's call went over its time limit."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float):
+    """Raises CallTimeout in the main thread after `seconds` (SIGALRM), so
+    that a peer whose cost explodes cannot stall the run. Python-level loops
+    are interrupted promptly; a single long C call at its end."""
+    def _handler(signum, frame):
+        raise CallTimeout(f"over the {seconds:g} s limit")
+    old = signal.signal(signal.SIGALRM, _handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _import(name):
@@ -58,7 +79,7 @@ class Estimator:
     package: str
     causal: bool
     velocity: Callable          # (y, h, **params) -> velocity
-    speed_params: dict          # parameters for the speed-scaling runs
+    speed_params: dict | Callable  # parameters for the speed-scaling runs (or n -> dict)
     acceleration: Callable | None = None  # (y, h, **params) -> acceleration
     note: str = ""
     grows_n2: bool = False      # known to be far slower than linear: small sizes only
@@ -207,7 +228,10 @@ def estimators() -> list[Estimator]:
                       {"k": 1}),
             Estimator("derivative SavitzkyGolay", "derivative", False, _deriv("SavitzkyGolay"),
                       {"order": 3, "half_window": 25}),
-            Estimator("derivative Spline", "derivative", False, _deriv("Spline"), {"s": 1e-3}),
+            # s is a sum of squared residuals: n times the measurement variance of
+            # the speed signal (1e-3 rad noise + 4096-count quantisation: 1.2e-6 rad^2)
+            Estimator("derivative Spline", "derivative", False, _deriv("Spline"),
+                      lambda n: {"s": n * 1.2e-6}),
             Estimator("derivative Kalman", "derivative", False, _deriv("Kalman"), {"alpha": 1.0},
                       grows_n2=True, note="dense smoother"),
         ]
@@ -216,7 +240,9 @@ def estimators() -> list[Estimator]:
 
 # ---- speed as n grows ------------------------------------------------------------
 
-SUPERLINEAR_SLOPE = 1.2  # log-log slope above which growth is called faster than linear
+# log-log slope above which growth is called faster than linear: numpy-based
+# linear-time code reaches ~1.2 when its arrays leave the caches (1e5 -> 1e6)
+SUPERLINEAR_SLOPE = 1.3
 
 
 def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> list[dict]:
@@ -233,9 +259,10 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
         times, skipped, error = {}, [], None
         prev_n = prev_t = None
         slope_guess = 2.0 if e.grows_n2 else 1.0
+        sp = e.speed_params if callable(e.speed_params) else (lambda n, p=e.speed_params: p)
         try:  # warm-up (imports, caches), not timed
-            with quiet():
-                e.velocity(arrays[sizes[0]], 1e-3, **e.speed_params)
+            with quiet(), time_limit(budget_s):
+                e.velocity(arrays[sizes[0]], 1e-3, **sp(sizes[0]))
         except Exception:  # noqa: BLE001 - the timed call reports it
             pass
         for n in sizes:
@@ -247,11 +274,15 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
             try:
                 for r in range(reps):
                     t0 = time.perf_counter()
-                    with quiet():
-                        e.velocity(y, 1e-3, **e.speed_params)
+                    with quiet(), time_limit(budget_s):
+                        e.velocity(y, 1e-3, **sp(n))
                     ts.append(time.perf_counter() - t0)
                     if ts[-1] > budget_s / 4:
                         break  # one long call is enough (and the budget)
+            except CallTimeout:
+                error = f"n={n:.0e}: timed out (> {budget_s:g} s per call)"
+                skipped.append(n)
+                break
             except Exception as exc:  # noqa: BLE001 - reported
                 error = f"n={n}: {type(exc).__name__}: {exc}"
                 break
@@ -262,12 +293,16 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
         ns = sorted(times)
         slope = None
         if len(ns) >= 2:
-            slope = math.log(times[ns[-1]]["median"] / times[ns[-2]]["median"]) / math.log(ns[-1] / ns[-2])
+            # over up to two decades ending at the largest size (one decade alone
+            # is noisy on a shared machine, and small sizes measure call overhead)
+            lo = next((m for m in ns if m >= ns[-1] / 100), ns[-2])
+            lo = ns[-2] if lo == ns[-1] else lo
+            slope = math.log(times[ns[-1]]["median"] / times[lo]["median"]) / math.log(ns[-1] / lo)
         rows.append({"name": e.name, "package": e.package, "causal": e.causal,
                      "seconds": {str(n): times[n] for n in ns}, "skipped_sizes": skipped,
                      "loglog_slope": slope,
                      "superlinear": bool(slope is not None and slope > SUPERLINEAR_SLOPE),
-                     "error": error, "params": e.speed_params, "note": e.note})
+                     "error": error, "params": sp(ns[-1] if ns else sizes[0]), "note": e.note})
         last = ns[-1] if ns else None
         log(f"  speed {e.name}: " + (f"{times[last]['median']:.3g} s at n={last:.0e}, slope {slope:.2f}"
                                      if slope is not None else (error or "one size only")))

@@ -35,7 +35,9 @@ def _header(res):
         f"in {res.get('seconds', math.nan):.0f} s.",
         "",
         f"- Machine: {m['cpu']}, {m['cores']} cores, {m['memory_gib']} GiB, {m['os']}"
-        " (a shared virtual machine: other jobs may run beside the benchmark).",
+        " (a shared virtual machine: other jobs may run beside the benchmark; load average "
+        f"(1, 5, 15 min) {m.get('load_average_1_5_15min')} at the start, "
+        f"{m.get('load_average_at_end')} at the end).",
         f"- Python {m['python']}; homodiff {v.get('homodiff')}, numpy {v.get('numpy')}, "
         f"scipy {v.get('scipy')}, pynumdiff {v.get('pynumdiff') or 'not installed'}, "
         f"derivative {v.get('derivative') or 'not installed'}; commit {m.get('git_commit')}.",
@@ -61,7 +63,9 @@ def _targets(res):
         t1 = c["targets"]["1ch_over_dependent_floor"]
         t8 = c["targets"]["8ch_over_independent_floor"]
         for m in c["methods"]:
-            if m["method"] in ("bd",):
+            # the pow-floor targets concern the methods with one power per step
+            # (projectors, E2D, SIDL); implicit and SIDES solve a root instead
+            if m["method"] not in ("e2d", "sidl", "sidp", "sidmp", "sihd1", "sihd2"):
                 continue
             r1 = _med(m["ratio_1ch_over_dependent_floor"])
             r8 = _med(m["ratio_8ch_over_independent_floor"])
@@ -186,8 +190,9 @@ def _scaling(res):
         return ""
     sizes = sorted({int(n) for r in sc for n in r["seconds"]} | {int(n) for r in sc for n in r["skipped_sizes"]})
     out = ["## Cost as n grows (same arrays, one channel)\n\nSeconds per call (median); *slope* is "
-           "the log-log slope between the two largest sizes measured (1 = linear; above "
-           "1.2 is called faster than linear). A size is skipped when the previous one predicts "
+           "the log-log slope over up to two decades ending at the largest size measured "
+           "(1 = linear; above 1.3, in bold, is called faster than linear; linear numpy code "
+           "reaches ~1.2 when its arrays leave the caches). A size is skipped when the previous one predicts "
            "more than the per-call budget. Parameters are fixed (not tuned) here.\n\n"]
     rows = []
     for r in sc:
@@ -222,7 +227,8 @@ def _accuracy(res):
            f"seeds {acc['eval_seeds']} (spread min–max in the JSON). Metrics over "
            f"[t0 + {acc['skip_start_s']} s, t_end − {acc['skip_end_s']} s]. *Lag*: the delay "
            "maximising the correlation with the true velocity; *noise*: standard deviation of the "
-           "velocity error once that lag is removed. Ours run twice: with the seeds' parameters and "
+           "velocity error once that lag is removed (lags are searched up to "
+           f"{num(1e3 * acc.get('max_lag_s', math.nan))} ms: '≥' marks an estimate later than that). Ours run twice: with the seeds' parameters and "
            "tuned (differential evolution on the velocity RMSE, then the cascade's second stage on "
            "the acceleration RMSE). Peers use their own tuning helper where they have one "
            "(pynumdiff.optimize with the true derivative, bounded search), otherwise a small grid "
@@ -252,7 +258,7 @@ def _accuracy(res):
             lag = [_med(r["lag"]) for r in rs]
             div = sum(1 for r in rs if r.get("diverged"))
             tab.append((_gmean(rv), [lab, num(_gmean(rv)), num(_gmean(ra)) if ra else "n/a",
-                                     num(1e3 * _nanmedian(lag)), wins[(causal, lab)], div, len(rs)]))
+                                     _lag_ms(_nanmedian(lag), acc.get("max_lag_s", math.inf)), wins[(causal, lab)], div, len(rs)]))
         tab.sort(key=lambda x: (x[0] if x[0] == x[0] else math.inf))
         out.append(f"### {title}\n\nVelocity and acceleration RMSE relative to the backward "
                    "difference on the same problem (geometric mean over problems; < 1 is better "
@@ -271,22 +277,32 @@ def _accuracy(res):
                           key=lambda r: (_med(r["rmse"]) if _med(r["rmse"]) == _med(r["rmse"]) else math.inf))
             for r in cand[:3]:
                 tab.append([prob, "causal" if causal else "offline", _label(r), num(_med(r["rmse"])),
-                            num(_med(r["acc_rmse"])), num(1e3 * _med(r["lag"])), num(_med(r["noise"]))])
+                            num(_med(r["acc_rmse"])), _lag_ms(_med(r["lag"]), acc.get("max_lag_s", math.inf)),
+                            num(_med(r["noise"]))])
     out.append(_table(["problem", "class", "estimator", "velocity RMSE", "acc. RMSE", "lag (ms)",
                        "noise"], tab))
-    skipped = [r for r in acc["rows"] if "rmse" not in r]
+    skipped = defaultdict(list)
+    for r in acc["rows"]:
+        if "rmse" not in r:
+            skipped[(r["estimator"], r.get("skipped") or r.get("error"))].append(r["problem"])
     if skipped:
         out.append("\nNot run or failed: " + "; ".join(
-            f"{r['estimator']} on {r['problem']}: {r.get('skipped') or r.get('error')}"
-            for r in skipped[:12]) + (" …" if len(skipped) > 12 else "") + "\n")
+            f"{est}: {why} ({'all problems' if len(p) == len(acc['problems']) else ', '.join(p)})"
+            for (est, why), p in skipped.items()) + ".\n")
     out.append("\n<details><summary>All estimators, all problems</summary>\n\n")
     tab = [[r["problem"], "causal" if r["causal"] else "offline", _label(r), fmt(r["rmse"], spread="minmax"),
-            num(_med(r["acc_rmse"])), num(1e3 * _med(r["lag"])), num(_med(r["noise"])),
-            r.get("tuning", "")] for r in rows]
+            num(_med(r["acc_rmse"])), _lag_ms(_med(r["lag"]), acc.get("max_lag_s", math.inf)),
+            num(_med(r["noise"])), r.get("tuning", "")] for r in rows]
     out.append(_table(["problem", "class", "estimator", "velocity RMSE [min–max]", "acc. RMSE",
                        "lag (ms)", "noise", "tuning"], tab))
     out.append("\n</details>\n\n")
     return "".join(out)
+
+
+def _lag_ms(x, bound_s):
+    if x != x:
+        return "n/a"
+    return f"≥ {num(1e3 * bound_s)}" if x >= bound_s * (1 - 1e-9) else num(1e3 * x)
 
 
 def _gmean(v):

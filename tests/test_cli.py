@@ -257,6 +257,7 @@ def _bad_files(d):
     (d / "ragged.csv").write_text("t,x\n0,1\n0.001,2\n0.002,3,4\n")
     (d / "header.csv").write_text("t,x\n")
     (d / "empty.csv").write_text("")
+    (d / "params.toml").write_text('methods = ["sides"]\n[params.sides]\nalpha = 0.3\n')
 
 
 BAD = [
@@ -292,6 +293,7 @@ BAD = [
     (["run", "ok.csv", "--time-unit", "ms", "--h", "0.001"], ["--time-unit", "no time column"]),
     (["compare", "ok.csv", "-r", "nope"], ["ok.csv", "column 'nope'"]),
     (["compare", "ok.csv", "-r", "x", "--methods", "bd,foo"], ["unknown method 'foo'"]),
+    (["compare", "ok.csv", "-r", "x", "--config", "params.toml"], ["alpha (sides)", "[0.5, 1]"]),
 ]
 
 

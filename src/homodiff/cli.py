@@ -311,7 +311,8 @@ STAGE_KEYS = {"method", "lambda1", "lambda2", "alpha", "mu", "theta"}
 
 
 def load_config(path: str, allowed: set) -> dict:
-    """Reads a TOML file; UsageError naming the file (and line) on any problem."""
+    """Reads a TOML file; InputError naming the file (and line) on any problem."""
+    import re
     import tomllib
     from .io import InputError
     try:
@@ -324,7 +325,6 @@ def load_config(path: str, allowed: set) -> dict:
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         line = None
-        import re
         m = re.search(r"\(at line (\d+), column \d+\)", msg)
         if m:
             line = int(m.group(1))
@@ -751,21 +751,28 @@ def _plot_run(path, dec: _Decimator, columns, order, time_col, title, stages):
 
 def _metrics_row(est: np.ndarray, ref: np.ndarray, t: np.ndarray, window, skip) -> dict:
     """Metrics (homodiff.metrics) of an estimate against the reference, over
-    the selected samples; a NaN in either is left out (nan_policy='omit')."""
+    the selected samples; a NaN in either is left out (nan_policy='omit'). A
+    metric that is undefined here (e.g. the lag of a constant estimate) is
+    None."""
     from . import metrics as M
-    sel = dict(t=t, window=window, skip=skip)
-    row = {
-        "rmse": float(M.rmse(est, ref, nan_policy="omit", **sel)),
-        "max_error": float(M.max_error(est, ref, nan_policy="omit", **sel)),
-        "sse": float(M.sse(est, ref, nan_policy="omit", **sel)),
-        "error_std": float(M.noise_std(est - ref, nan_policy="omit", **sel)),
-        "noise_std": float(M.noise_std(est, nan_policy="omit", **sel)),
-        "total_variation": float(M.total_variation(est, nan_policy="omit", **sel)),
-    }
+    sel = dict(t=t, window=window, skip=skip, nan_policy="omit")
     keep = _selection_mask(t, window, skip) & np.isfinite(est) & np.isfinite(ref)
-    if keep.sum() >= 8:
-        h = float(np.median(np.diff(t))) if t.size > 1 else 1.0
-        row["lag_s"] = float(M.best_lag(est[keep], ref[keep], h=h))
+    h = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    calls = {
+        "rmse": lambda: M.rmse(est, ref, **sel),
+        "max_error": lambda: M.max_error(est, ref, **sel),
+        "sse": lambda: M.sse(est, ref, **sel),
+        "error_std": lambda: M.noise_std(est - ref, **sel),
+        "noise_std": lambda: M.noise_std(est, **sel),
+        "total_variation": lambda: M.total_variation(est, **sel),
+        "lag_s": lambda: M.best_lag(est[keep], ref[keep], h=h),
+    }
+    row = {}
+    for name, f in calls.items():
+        try:
+            row[name] = float(f())
+        except ValueError:
+            row[name] = None
     return row
 
 
@@ -810,7 +817,9 @@ def cmd_compare(args) -> int:
     per_method = cfg.get("params", {})
     if not isinstance(per_method, dict):
         raise hio.InputError(cpath, "params must be a table of tables [params.<method>]")
-    for m in per_method:
+    for m, table in per_method.items():
+        if not isinstance(table, dict):
+            raise hio.InputError(cpath, f"params.{m} must be a table [params.{m}]")
         if m not in METHODS:
             raise hio.InputError(cpath, f"[params.{m}]: unknown method (known: "
                                  f"{', '.join(METHODS)})")
@@ -819,10 +828,10 @@ def cmd_compare(args) -> int:
         g = dict(given)
         g.update({k: v for k, v in _cfg_params(per_method.get(m, {}), cpath).items()
                   if v is not None})
-        extra = set(per_method.get(m, {})) - set(PARAMS)
+        extra = set(per_method.get(m, {})) - (STAGE_KEYS - {"method"})
         if extra:
             raise hio.InputError(cpath, f"[params.{m}]: unknown key {sorted(extra)[0]!r}")
-        plist[m] = method_params(m, g, "--methods" if m not in METHODS else "")
+        plist[m] = method_params(m, g, "--methods" if m not in METHODS else m)
     if args.skip is not None and not args.skip >= 0:
         raise UsageError(f"--skip: must be >= 0 seconds, got {args.skip}")
     if args.window is not None and not args.window[0] < args.window[1]:
@@ -900,6 +909,13 @@ def cmd_compare(args) -> int:
               + (f" (skipping the first {skip:g} s)" if skip else ""))
         print(_table(results, ["method", "rmse", "max_error", "sse", "error_std",
                                "noise_std", "lag_s", "share_sd", "rejected", "saturated"]))
+        for r in results:
+            share = r.get("share_sd")
+            if r["method"] in ("sihd1", "sihd2") and share is not None \
+                    and share < LOCKUP_WARN_SHARE:
+                print(f"note: {r['method']}: inside the sliding domain in {100 * share:.1f}% "
+                      "of the steps: its velocity is (partly) locked up; retune (larger "
+                      "lambda1 or mu, smaller theta)")
     return EXIT_OK
 
 

@@ -68,7 +68,18 @@ def main(argv=None) -> int:
     ap.add_argument("--skip", action="append", default=[],
                     choices=["c", "python", "peers", "accuracy"], help="leave a part out")
     ap.add_argument("--build-dir", type=Path, default=None, help="CMake build folder for bench/c")
+    ap.add_argument("--report-only", type=Path, default=None, metavar="JSON",
+                    help="rewrite benchmarks.md from a benchmarks.json of an earlier run "
+                         "(e.g. after editing bench/notes.md); measures nothing")
     args = ap.parse_args(argv)
+    if args.report_only is not None:
+        from . import report
+        res = json.loads(args.report_only.read_text(encoding="utf-8"))
+        md = (args.out or args.report_only.parent) / "benchmarks.md"
+        md.parent.mkdir(parents=True, exist_ok=True)
+        md.write_text(report.markdown(res), encoding="utf-8")
+        print(f"wrote {md}")
+        return 0
     if args.reps is not None and args.reps < 1:
         ap.error("--reps must be >= 1")
     out = args.out or (Path(tempfile.mkdtemp(prefix="homodiff-bench-")) if args.smoke else ROOT / "docs")

@@ -24,7 +24,7 @@ def summary(values) -> dict:
 
 def fmt(s: dict, digits: int = 3, spread: str = "iqr") -> str:
     """'median [q1–q3]' (or min–max) with `digits` significant digits."""
-    if not s or s.get("n", 0) == 0 or not math.isfinite(s["median"]):
+    if not s or s.get("n", 0) == 0 or s.get("median") is None or not math.isfinite(s["median"]):
         return "n/a"
     m = num(s["median"], digits)
     if s["n"] == 1:

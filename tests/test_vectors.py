@@ -92,7 +92,7 @@ def test_coverage(vectors):
                        == (l1, l2, a) and (th is None or s["theta"] == th) for s in st), (m, h)
     # cascades of 2 and 3 stages, mixed methods
     ks = {len(c["stages"]) for c in vectors}
-    assert {2, 3} <= ks
+    assert {2, 3, R.MAX_STAGES} <= ks
     assert any(len({s["method"] for s in c["stages"]}) > 1 for c in vectors if len(c["stages"]) > 1)
     # timestamps, rejections: bad samples (also first), bad periods, both in cascades
     assert any(c["timestamps"] for c in vectors) and any(not c["timestamps"] for c in vectors)

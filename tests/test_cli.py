@@ -142,6 +142,20 @@ def test_default_output_name_and_text_columns_pass_through(tmp_path):
     assert table["label"].to_pylist()[:2] == ["s0", "s1"]
 
 
+def test_semicolon_delimiter_and_decimal_comma(tmp_path):
+    t, x, _ = signal(300)
+    (tmp_path / "semi.csv").write_text(
+        "t;x\n" + "".join(f"{float(a)!r};{float(b)!r}\n" for a, b in zip(t, x)))
+    (tmp_path / "comma.csv").write_text("t;x\n0;0,5\n0,001;0,25\n")
+    ok, bad = homodiff_many([(["run", "semi.csv", "-o", "o.parquet", "-q"], tmp_path),
+                             (["run", "comma.csv", "-o", "p.csv"], tmp_path)])
+    assert ok.returncode == 0, ok.stderr
+    np.testing.assert_array_equal(col(read(tmp_path / "o.parquet"), "x_velocity"),
+                                  hd.differentiate(x, t=t, **SIHD2).velocity)
+    assert bad.returncode == 2 and "comma.csv:2: column 'x'" in bad.stderr and "'0,5'" in bad.stderr
+    assert not (tmp_path / "p.csv").exists()
+
+
 def test_h_instead_of_time_and_column_choice(tmp_path):
     t, x, y = signal()
     write(tmp_path / "a.parquet", {"x": x, "y": y})

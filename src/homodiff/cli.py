@@ -592,6 +592,9 @@ def cmd_run(args) -> int:
         if columns is None:
             columns = [c for c in reader.columns if c in reader.numeric and c != time_col]
             if not columns:
+                others = [c for c in reader.columns if c != time_col]
+                if others:
+                    reader.require(others[0])  # names its first non-numeric cell
                 raise hio.InputError(src, "no numeric column to differentiate")
         for c in columns:
             reader.require(c)

@@ -4,7 +4,8 @@ Readers stream a file as :class:`pyarrow.RecordBatch` chunks so that memory
 stays bounded for files larger than RAM:
 
 - CSV (``.csv``, ``.tsv``, ``.txt``, optionally ``.gz``/``.bz2`` compressed):
-  :func:`pyarrow.csv.open_csv` streaming reader. Column types are inferred from
+  :func:`pyarrow.csv.open_csv` streaming reader. The delimiter is ``,``, or
+  ``;``, tab or ``|`` when the header has no comma (tab for ``.tsv``). Column types are inferred from
   the first block (numeric columns are read as float64, the others as text);
   empty cells and ``NaN``/``NA``/``null`` are missing values (NaN). When a cell
   of a numeric column does not parse, the file is scanned again with the
@@ -203,7 +204,7 @@ class CSVReader(TableReader):
     def __init__(self, path: str, *, delimiter: str | None = None):
         super().__init__(path)
         ext, self._comp = _split_ext(path)
-        self.delimiter = delimiter or ("\t" if ext == ".tsv" else ",")
+        self.delimiter = delimiter or ("\t" if ext == ".tsv" else self._sniff())
         self._parse = pacsv.ParseOptions(delimiter=self.delimiter)
         self._read = pacsv.ReadOptions(block_size=CSV_BLOCK_BYTES)
         # Infer the column types from the first block.
@@ -250,6 +251,20 @@ class CSVReader(TableReader):
         self._convert = pacsv.ConvertOptions(
             column_types=types, null_values=CSV_NULL_VALUES,
             strings_can_be_null=True, quoted_strings_can_be_null=True)
+
+    def _sniff(self) -> str:
+        """The delimiter of the header line: ',' unless it has none and one
+        of ';', tab, '|' occurs (loggers with a decimal comma use ';')."""
+        try:
+            with self._open_text() as f:
+                header = f.readline()
+        except (OSError, EOFError):
+            return ","  # unreadable: pyarrow reports it
+        if "," in header:
+            return ","
+        counts = {d: header.count(d) for d in (";", "\t", "|")}
+        best = max(counts, key=counts.get)
+        return best if counts[best] else ","
 
     def _open_text(self):
         opener = _COMPRESSION.get(self._comp)

@@ -409,6 +409,16 @@ def test_demo(tmp_path):
     assert only_files(tmp_path / "e") == ["demo.csv"]
 
 
+def test_demo_falls_back_to_the_test_signals(tmp_path, monkeypatch, capsys):
+    # In-process: without the simulator the demo uses homodiff.signals.
+    from homodiff.cli import main
+    monkeypatch.setitem(sys.modules, "homodiff.sim", None)
+    assert main(["demo", "--out", str(tmp_path / "d"), "--no-plot", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["signal"].startswith("point-to-point profile")
+    assert only_files(tmp_path / "d") == ["demo.csv"]
+
+
 def test_reproduce_dispatches_to_the_reproduce_modules(tmp_path):
     runs = homodiff_many([(["reproduce", exp, "--help"], tmp_path) for exp in ("pneumatic", "craft")]
                          + [(["reproduce", "craft", "--seed", "-1", "--out", "r"], tmp_path),

@@ -539,10 +539,15 @@ def cmd_run(args) -> int:
                 raise hio.InputError(cpath, f"unknown key 'stage2.{k}' (allowed: "
                                      f"{', '.join(sorted(STAGE_KEYS))})")
         s2 = dict(s2cfg)
+        for k, v in s2.items():
+            if k == "method" and not isinstance(v, str):
+                raise hio.InputError(cpath, f"stage2.method must be a string, got {v!r}")
+            if k != "method" and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise hio.InputError(cpath, f"stage2.{k} must be a number, got {v!r}")
         s2.update(_parse_stage2(args.stage2))
         m2 = s2.pop("method", stage1["method"])
         base = {k: v for k, v in stage1.items() if k != "method"} if m2 == stage1["method"] else {}
-        base.update({k: (float(v) if not isinstance(v, str) else v) for k, v in s2.items()})
+        base.update({k: float(v) for k, v in s2.items()})
         stages.append(method_params(m2, base, "stage 2"))
     elif args.stage2 or "stage2" in cfg:
         raise UsageError("--stage2 / [stage2] need --order 2")
@@ -552,6 +557,8 @@ def cmd_run(args) -> int:
         raise UsageError(f"chunk_size ({cpath}): must be an integer >= 1, got {chunk!r}")
     h = args.h if args.h is not None else _cfg_number(cfg, "h", cpath)
     time_col = args.time if args.time is not None else cfg.get("time")
+    if time_col is not None and not isinstance(time_col, str):
+        raise UsageError(f"time ({cpath}): must be a column name, got {time_col!r}")
     cols_opt = args.columns if args.columns is not None else cfg.get("columns")
     if isinstance(cols_opt, str):
         columns = [c.strip() for c in cols_opt.split(",") if c.strip()]
@@ -615,7 +622,6 @@ def cmd_run(args) -> int:
         rows = 0
         t_prev = None
         periods = [math.inf, 0.0]  # min, max
-        t_first = None
         started = _time.perf_counter()
         from tqdm import tqdm
         bar = tqdm(total=reader.num_rows, unit=" rows", unit_scale=True, desc="homodiff",
@@ -630,8 +636,6 @@ def cmd_run(args) -> int:
                     d = _check_time(reader, t, t_prev, rows, time_col)
                     if d.size:
                         periods = [min(periods[0], float(d.min())), max(periods[1], float(d.max()))]
-                    if t_first is None:
-                        t_first = float(t[0])
                     t_prev = float(t[-1])
                 plot_cols = [t if t is not None else (rows + np.arange(n)) * h]
                 for c in columns:

@@ -31,7 +31,6 @@ import bz2
 import contextlib
 import csv
 import gzip
-import io as _io
 import os
 import tempfile
 from collections import Counter

@@ -268,6 +268,9 @@ def _bad_files(d):
     (d / "range.toml").write_text('alpha = 0.3\n')
     pq.write_table(pa.table({"t": t, "x": x, "s": [f"a{i}" for i in range(N)]}), d / "s.parquet")
     np.savez(d / "m.npz", clock=t, x=x, mat=np.zeros((3, 3)))
+    tb = t.copy()
+    tb[2100] = tb[2099]  # row 2101 repeats the time of row 2100
+    pq.write_table(pa.table({"t": tb, "x": x}), d / "t.parquet", row_group_size=500)
     (d / "ragged.csv").write_text("t,x\n0,1\n0.001,2\n0.002,3,4\n")
     (d / "header.csv").write_text("t,x\n")
     (d / "empty.csv").write_text("")
@@ -298,6 +301,8 @@ BAD = [
     (["run", "ok.csv", "-o", "out.txt"], ["out.txt", ".csv or .parquet"]),
     (["run", "ok.csv", "--h", "0.001", "--time", "t"], ["--time and --h"]),
     (["run", "s.parquet", "-c", "s"], ["s.parquet", "column 's'", "not numeric"]),
+    (["run", "t.parquet", "--chunk-size", "64"], ["t.parquet: row 2101", "column 't'",
+                                                  "does not increase"]),
     (["run", "m.npz", "-c", "mat", "--h", "0.001"], ["m.npz", "column 'mat'", "not a vector"]),
     (["run", "m.npz", "-c", "x"], ["m.npz", "no time column"]),
     (["run", "ok.xlsx"], ["ok.xlsx", "no such file"]),

@@ -1149,10 +1149,13 @@ def cmd_reproduce(args) -> int:
               f"installation (module homodiff.reproduce.{args.experiment} is missing)",
               file=sys.stderr)
         return EXIT_FAILURE
-    if hasattr(mod, "main"):
-        return int(mod.main(args) or 0)
-    result = mod.run(seed=args.seed, out=args.out, short=args.short,
-                     progress=sys.stderr.isatty())
+    try:  # the modules validate their options with ValueError naming them
+        if hasattr(mod, "main"):
+            return int(mod.main(args) or 0)
+        result = mod.run(seed=args.seed, out=args.out, short=args.short,
+                         progress=sys.stderr.isatty())
+    except ValueError as exc:
+        raise UsageError(f"reproduce {args.experiment}: {exc}") from None
     print(json.dumps(result, indent=2, default=_json_default) if args.json else result)
     return EXIT_OK
 
@@ -1189,10 +1192,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_BAD_INPUT
         return COMMANDS[args.command](args)
     except (UsageError, InputError) as exc:
-        print(f"homodiff: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except ValueError as exc:
-        # The package validates its parameters with ValueError naming them.
         print(f"homodiff: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

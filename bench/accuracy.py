@@ -128,7 +128,7 @@ def _decode(method: str, x) -> dict:
 def _bounds(method: str):
     b = [(-1.0, 6.0), (-2.0, 10.0), (0.5, 1.0)]
     if method in THETA_TUNED:
-        b.append((0.0, 0.95))
+        b.append((0.0, 0.995))  # theta < 1 (methods.md); the optimum often sits near 1
     return b
 
 
@@ -346,7 +346,7 @@ def _run_problem(job) -> list[dict]:
 
 def run(smoke: bool, log=print, workers: int = 1) -> dict:
     _SMOKE["on"] = smoke
-    budget = {"smoke": smoke, "de_maxiter": 2 if smoke else 12, "de_popsize": 3 if smoke else 6,
+    budget = {"smoke": smoke, "de_maxiter": 2 if smoke else 20, "de_popsize": 3 if smoke else 8,
               "pnd_maxiter": 2 if smoke else 4,
               # per estimator and problem (tuning + 3 evaluations): a peer whose cost
               # explodes (e.g. splinediff on quantised data) is stopped and reported

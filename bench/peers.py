@@ -251,7 +251,8 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
     the previous one predicts more than `budget_s` per call (the note says
     so); the log-log slope between the two largest sizes tells the growth."""
     from .pyspeed import bench_signal
-    arrays = {n: bench_signal("sihd2", n, seed=3) for n in sizes}
+    extra = 2 * min(sizes)  # an intermediate size for the estimators known to grow fast
+    arrays = {n: bench_signal("sihd2", n, seed=3) for n in sorted(set(sizes) | {extra})}
     rows = []
     for e in estimators():
         if only and not any(s in e.name for s in only):
@@ -265,7 +266,8 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
                 e.velocity(arrays[sizes[0]], 1e-3, **sp(sizes[0]))
         except Exception:  # noqa: BLE001 - the timed call reports it
             pass
-        for n in sizes:
+        slope_lower = None
+        for n in (sorted(set(sizes) | {extra}) if e.grows_n2 else sizes):
             if prev_t is not None and prev_t * (n / prev_n) ** slope_guess > budget_s:
                 skipped.append(n)
                 continue
@@ -282,6 +284,8 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
             except CallTimeout:
                 error = f"n={n:.0e}: timed out (> {budget_s:g} s per call)"
                 skipped.append(n)
+                if prev_t is not None:  # the growth is at least this fast
+                    slope_lower = math.log(budget_s / prev_t) / math.log(n / prev_n)
                 break
             except Exception as exc:  # noqa: BLE001 - reported
                 error = f"n={n}: {type(exc).__name__}: {exc}"
@@ -300,8 +304,9 @@ def speed_scaling(sizes, reps: int, budget_s: float, log=print, only=None) -> li
             slope = math.log(times[ns[-1]]["median"] / times[lo]["median"]) / math.log(ns[-1] / lo)
         rows.append({"name": e.name, "package": e.package, "causal": e.causal,
                      "seconds": {str(n): times[n] for n in ns}, "skipped_sizes": skipped,
-                     "loglog_slope": slope,
-                     "superlinear": bool(slope is not None and slope > SUPERLINEAR_SLOPE),
+                     "loglog_slope": slope, "loglog_slope_lower_bound": slope_lower,
+                     "superlinear": bool((slope is not None and slope > SUPERLINEAR_SLOPE)
+                                         or (slope_lower is not None and slope_lower > SUPERLINEAR_SLOPE)),
                      "error": error, "params": sp(ns[-1] if ns else sizes[0]), "note": e.note})
         last = ns[-1] if ns else None
         log(f"  speed {e.name}: " + (f"{times[last]['median']:.3g} s at n={last:.0e}, slope {slope:.2f}"

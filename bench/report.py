@@ -201,8 +201,13 @@ def _scaling(res):
             s = r["seconds"].get(str(n))
             cells.append(num(s["median"]) if s else ("skipped" if n in r["skipped_sizes"] else "–"))
         slope = r["loglog_slope"]
+        lower = r.get("loglog_slope_lower_bound")
+        if lower is not None and (slope is None or lower > slope):
+            stext = "> " + num(lower, 2)
+        else:
+            stext = num(slope, 2) if slope is not None else "–"
         rows.append([r["name"], "yes" if r["causal"] else "no", *cells,
-                     ("**" + num(slope, 2) + "**" if r["superlinear"] else num(slope, 2)) if slope is not None else "–",
+                     ("**" + stext + "**" if r["superlinear"] else stext),
                      (r["error"] or "") + (" " + r["note"] if r["note"] else "")])
     out.append(_table(["estimator", "causal", *[f"n={n:.0e}" for n in sizes], "slope", "note"], rows))
     return "".join(out) + "\n"

@@ -274,6 +274,7 @@ def _bad_files(d):
     (d / "ragged.csv").write_text("t,x\n0,1\n0.001,2\n0.002,3,4\n")
     (d / "header.csv").write_text("t,x\n")
     (d / "empty.csv").write_text("")
+    write_csv(d / "short.csv", {"v": x[:100]})
     (d / "params.toml").write_text('methods = ["sides"]\n[params.sides]\nalpha = 0.3\n')
 
 
@@ -313,6 +314,9 @@ BAD = [
     (["compare", "ok.csv", "-r", "nope"], ["ok.csv", "column 'nope'"]),
     (["compare", "ok.csv", "-r", "x", "--methods", "bd,foo"], ["unknown method 'foo'"]),
     (["compare", "ok.csv", "-r", "x", "--config", "params.toml"], ["alpha (sides)", "[0.5, 1]"]),
+    (["compare", "ok.csv", "-c", "x", "-r", "v", "--reference-file", "short.csv"],
+     ["short.csv", "column 'v'", "has 100 rows"]),
+    (["compare", "ok.csv", "-r", "x", "--window", "50", "60"], ["--window/--skip", "no sample is selected"]),
 ]
 
 

@@ -316,7 +316,7 @@ BAD = [
     (["compare", "ok.csv", "-r", "x", "--config", "params.toml"], ["alpha (sides)", "[0.5, 1]"]),
     (["compare", "ok.csv", "-c", "x", "-r", "v", "--reference-file", "short.csv"],
      ["short.csv", "column 'v'", "has 100 rows"]),
-    (["compare", "ok.csv", "-r", "x", "--window", "50", "60"], ["--window/--skip", "no sample is selected"]),
+    (["compare", "ok.csv", "-c", "x", "-r", "x", "--window", "50", "60"], ["--window/--skip", "no sample is selected"]),
 ]
 
 

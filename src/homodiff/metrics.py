@@ -37,7 +37,6 @@ import math
 import numbers
 
 import numpy as np
-import scipy.signal
 
 __all__ = ["sse", "rmse", "max_error", "noise_std", "best_lag",
            "total_variation"]
@@ -417,6 +416,7 @@ def best_lag(est, ref, *, h=None, max_lag=None, axis=-1, subsample=False):
     y = r.reshape(-1, n)
     x = x - x.mean(axis=-1, keepdims=True)         # global centring: less cancellation below
     y = y - y.mean(axis=-1, keepdims=True)
+    import scipy.signal  # lazy: importing scipy.signal costs ~1 s at start-up
     lags_all = scipy.signal.correlation_lags(n, n, mode="full")
     sel = np.abs(lags_all) <= L
     lags = lags_all[sel]

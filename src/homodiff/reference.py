@@ -27,8 +27,6 @@ import math
 import numbers
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 __all__ = ["backward_difference", "diop_weights", "diop_derivative",
            "savgol_causal", "kalman_derivative", "KalmanResult"]
@@ -96,6 +94,7 @@ def _fir_causal(y_last: np.ndarray, b: np.ndarray) -> np.ndarray:
     n = y_last.shape[-1]
     out = np.full(y_last.shape, np.nan)
     if n >= b.size:
+        import scipy.signal  # lazy: importing scipy.signal costs ~1 s at start-up
         out[..., b.size - 1:] = scipy.signal.lfilter(b, [1.0], y_last, axis=-1)[..., b.size - 1:]
     return out
 
@@ -356,6 +355,7 @@ def savgol_causal(y, h, *, window, polyorder, deriv=1, axis=-1):
     p = _integer("polyorder", polyorder, 0, n_win - 1)
     dv = _integer("deriv", deriv, 0, p)
     hh = _positive("h", h)
+    import scipy.signal  # lazy: importing scipy.signal costs ~1 s at start-up
     coeffs = scipy.signal.savgol_coeffs(n_win, p, deriv=dv, delta=hh, pos=n_win - 1, use="dot")
     out = _fir_causal(np.moveaxis(y, ax, -1), coeffs[::-1])   # oldest-first → newest-first
     return np.moveaxis(out, -1, ax)
@@ -483,6 +483,7 @@ def kalman_derivative(y, h, *, model="cv", q, r, axis=-1, x0=None, P0=None, stea
         white noise of variance ``r`` (as uncertain as one finite difference).
     steady_state : bool
         Use the steady-state gain from the discrete algebraic Riccati
+        import scipy.linalg  # lazy: importing scipy.signal costs ~1 s at start-up
         equation (:func:`scipy.linalg.solve_discrete_are`) from the first
         sample instead of the exact time-varying gain (default False).
 
@@ -556,6 +557,7 @@ def kalman_derivative(y, h, *, model="cv", q, r, axis=-1, x0=None, P0=None, stea
     est = np.empty((n, s, c))
 
     if steady_state:
+        import scipy.linalg  # lazy: importing scipy.signal costs ~1 s at start-up
         Pm_inf = scipy.linalg.solve_discrete_are(F.T, np.eye(s)[:, :1], Q, np.array([[rr]]))
         K_inf, P_inf = _joseph_update(Pm_inf, rr)
         xc = xc + K_inf[:, None] * (yc[:, 0] - xc[0])     # k = 0: update only

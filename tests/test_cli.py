@@ -167,6 +167,16 @@ def test_h_instead_of_time_and_column_choice(tmp_path):
                                   hd.differentiate(y, H, method="bd").velocity)
 
 
+def test_output_file_gets_the_umask_mode_not_the_temporary_0600(tmp_path):
+    t, x, y = signal()
+    write_csv(tmp_path / "a.csv", {"t": t, "x": x})
+    homodiff("run", tmp_path / "a.csv", "--time", "t", "-m", "bd", "-o",
+             tmp_path / "o.csv", "-q", check=0)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (os.stat(tmp_path / "o.csv").st_mode & 0o777) == (0o666 & ~umask)
+
+
 # ---------------------------------------------------------------- chunks, time, order 2
 
 def test_chunked_run_equals_whole_run(tmp_path):

@@ -38,6 +38,8 @@ import numbers
 
 import numpy as np
 
+from ._checks import as_signal, normalize_axis
+
 __all__ = ["sse", "rmse", "max_error", "noise_std", "best_lag",
            "total_variation"]
 
@@ -54,24 +56,8 @@ _LAG_TIE_TOL = 1e-9
 
 # ----------------------------------------------------------------- helpers
 
-def _real(a, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(a)
-    except Exception as exc:
-        raise ValueError(f"{name}: must be an array of real numbers ({exc})") from None
-    if arr.dtype == object or arr.dtype.kind not in "biuf":
-        raise ValueError(f"{name}: must be an array of real numbers, got dtype {arr.dtype}")
-    if arr.ndim == 0:
-        raise ValueError(f"{name}: must have at least one dimension (samples), got a scalar")
-    return arr.astype(np.float64, copy=False)
-
-
-def _axis(axis, ndim: int) -> int:
-    if isinstance(axis, bool) or not isinstance(axis, numbers.Integral):
-        raise ValueError(f"axis: must be an integer in [-{ndim}, {ndim - 1}], got {axis!r}")
-    if not -ndim <= int(axis) < ndim:
-        raise ValueError(f"axis: must be in [-{ndim}, {ndim - 1}], got {axis}")
-    return int(axis) % ndim
+_real = as_signal
+_axis = normalize_axis
 
 
 def _pair(est, ref, axis):

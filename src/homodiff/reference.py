@@ -28,6 +28,8 @@ import numbers
 
 import numpy as np
 
+from ._checks import as_signal, normalize_axis, positive
+
 __all__ = ["backward_difference", "diop_weights", "diop_derivative",
            "savgol_causal", "kalman_derivative", "KalmanResult"]
 
@@ -43,36 +45,9 @@ _COV_RTOL = 1e-10
 
 # ----------------------------------------------------------------- validation
 
-def _signal(y, name: str = "y") -> np.ndarray:
-    """y as a real float64 array with at least one dimension."""
-    try:
-        arr = np.asarray(y)
-    except Exception as exc:  # ragged lists and the like
-        raise ValueError(f"{name}: must be an array of real numbers ({exc})") from None
-    if arr.dtype == object or arr.dtype.kind not in "biuf":
-        raise ValueError(f"{name}: must be an array of real numbers, got dtype {arr.dtype}")
-    if arr.ndim == 0:
-        raise ValueError(f"{name}: must have at least one dimension (samples), got a scalar")
-    return arr.astype(np.float64, copy=False)
-
-
-def _axis(axis, ndim: int, name: str = "axis") -> int:
-    if isinstance(axis, bool) or not isinstance(axis, numbers.Integral):
-        raise ValueError(f"{name}: must be an integer in [-{ndim}, {ndim - 1}], got {axis!r}")
-    axis = int(axis)
-    if not -ndim <= axis < ndim:
-        raise ValueError(f"{name}: must be in [-{ndim}, {ndim - 1}], got {axis}")
-    return axis % ndim
-
-
-def _positive(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number in (0, inf), got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name}: must be in (0, inf), got {value!r}")
-    return v
+_signal = as_signal
+_axis = normalize_axis
+_positive = positive
 
 
 def _integer(name: str, value, lo: int, hi: int | None = None) -> int:

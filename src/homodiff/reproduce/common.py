@@ -124,3 +124,19 @@ def format_table(rows: Iterable[Sequence], header: Sequence[str]) -> str:
              for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def add_common_arguments(parser, *, default_out: str, short_help: str) -> None:
+    """The options every ``homodiff reproduce`` command takes."""
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--out", "-o", metavar="DIR", default=default_out,
+                        help=f"output folder (default {default_out})")
+    parser.add_argument("--json", action="store_true", help="print the tables as JSON")
+    parser.add_argument("--short", action="store_true", help=short_help)
+
+
+def run_and_print(run, format_text, args) -> int:
+    """Runs ``run`` with the parsed options; prints JSON or the text tables."""
+    res = run(seed=args.seed, out=args.out, short=args.short, progress=sys.stderr.isatty())
+    print(json.dumps(res, indent=2) if args.json else format_text(res))
+    return 0

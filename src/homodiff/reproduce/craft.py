@@ -348,16 +348,8 @@ def format_text(result: dict) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--out", "-o", metavar="DIR", default="reproduce-craft",
-                        help="output folder (default reproduce-craft)")
-    parser.add_argument("--json", action="store_true", help="print the tables as JSON")
-    parser.add_argument("--short", action="store_true", help="a short run (32 s, no stop)")
+    C.add_common_arguments(parser, default_out="reproduce-craft", short_help="a short run (32 s, no stop)")
 
 
 def main(args: argparse.Namespace) -> int:
-    import json
-    import sys
-    res = run(seed=args.seed, out=args.out, short=args.short, progress=sys.stderr.isatty())
-    print(json.dumps(res, indent=2) if args.json else format_text(res))
-    return 0
+    return C.run_and_print(run, format_text, args)

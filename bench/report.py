@@ -140,7 +140,8 @@ def _python(res):
         out.append("## Python package\n\n**Batch** `homodiff.differentiate` against the C loop "
                    "(`hd_diff_f64_process`, one subprocess per repetition, alternated with the "
                    "Python call) on the same array; the Python figure includes allocating the "
-                   "outputs; velocities compared bitwise at 8 probe points.\n\n")
+                   "outputs; velocities compared bitwise at 8 probe points. (SIHD-2 over 10^8 samples: "
+                   "`python -m bench --large`.)\n\n")
         rows = [[b["method"], f"{b['n']:.0e}", fmt(b["c_ns_per_sample"]), fmt(b["python_ns_per_sample"]),
                  fmt(b["ratio_python_over_c"]), "yes" if b["outputs_equal_at_probes"] else "**no**"]
                 for b in res["batch"]]
@@ -189,7 +190,8 @@ def _scaling(res):
     if not sc:
         return ""
     sizes = sorted({int(n) for r in sc for n in r["seconds"]} | {int(n) for r in sc for n in r["skipped_sizes"]})
-    out = ["## Cost as n grows (same arrays, one channel)\n\nSeconds per call (median); *slope* is "
+    out = ["## Cost as n grows (same arrays, one channel)\n\nSeconds per call (median of up to "
+           f"{res.get('config', {}).get('peer_reps', '?')} calls; spreads in benchmarks.json); *slope* is "
            "the log-log slope over up to two decades ending at the largest size measured "
            "(1 = linear; above 1.3, in bold, is called faster than linear; linear numpy code "
            "reaches ~1.2 when its arrays leave the caches). A size is skipped when the previous one predicts "

@@ -100,11 +100,22 @@ hd_status HD_FN(diff, set_state)(HD_TYPE(diff) *state, HD_T z1, HD_T z2, HD_T ep
     return HD_OK;
 }
 
-/* One accepted step of the method, with the saturation flag. */
-static inline void HD_L(hd_kernel)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
-                                   HD_L(hd_next) *o)
+#ifndef HD_ALWAYS_INLINE
+#if defined(__GNUC__) || defined(__clang__)
+#define HD_ALWAYS_INLINE static inline __attribute__((always_inline))
+#define HD_NOINLINE static __attribute__((noinline))
+#else
+#define HD_ALWAYS_INLINE static inline
+#define HD_NOINLINE static
+#endif
+#endif
+
+/* One accepted step of the method, with the saturation flag. `method` is a
+ * compile-time constant in the block loops (the switch folds away there). */
+HD_ALWAYS_INLINE void HD_L(hd_kernel)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
+                                      HD_T h, int sat, HD_L(hd_next) *o)
 {
-    switch (s->p.method) {
+    switch (method) {
     case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, o); break;
     case HD_METHOD_IMPLICIT: HD_L(hd_k_implicit)(s, y, h, sat, o); break;
     case HD_METHOD_SIDES: HD_L(hd_k_sides)(s, y, h, sat, o); break;
@@ -112,7 +123,7 @@ static inline void HD_L(hd_kernel)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int s
     case HD_METHOD_SIDP:
     case HD_METHOD_SIDMP:
     case HD_METHOD_SIHD1:
-    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(s, y, h, sat, o); break;
+    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, o); break;
     case HD_METHOD_BD:
     default: HD_L(hd_k_bd)(s, y, h, sat, o); break;
     }
@@ -135,10 +146,29 @@ static hd_status HD_L(hd_reject)(HD_TYPE(diff) *s, hd_status why, HD_T *z1_out, 
     return why;
 }
 
-/* One sample with period h_k (already known valid when dt = 0). */
-static inline hd_status HD_L(hd_step)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int dt,
+/* Commits an accepted step: new state, counters, outputs. */
+HD_ALWAYS_INLINE void HD_L(hd_commit)(HD_TYPE(diff) *s, const HD_L(hd_next) *n,
                                       HD_T *z1_out, HD_T *z2_out)
 {
+    s->z1 = n->z1;
+    s->z2 = n->z2;
+    s->eps = n->eps;
+    s->gap = 0;
+    s->diag.steps++;
+    s->diag.inside_sd += (uint64_t)(n->in1 != 0);
+    s->diag.inside_sd2 += (uint64_t)(n->in1 && n->in2);
+    *z1_out = n->z1;
+    *z2_out = n->z2;
+}
+
+/* The full rule for one sample with period h_k (already known valid when
+ * dt = 0): rejection, default start, gap, saturating redo. The hot path
+ * below handles the common case itself and comes here for everything else;
+ * both compute the same thing, so which one runs never changes a result. */
+HD_NOINLINE hd_status HD_L(hd_step_full)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int dt,
+                                         HD_T *z1_out, HD_T *z2_out)
+{
+    const hd_method method = s->p.method;
     HD_L(hd_next) n;
     HD_T h;
     int h_ok = !dt || HD_L(hd_positive)(h_k);
@@ -158,30 +188,193 @@ static inline hd_status HD_L(hd_step)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int dt
     } else {
         h = s->gap == 0 ? h_k : h_k + s->gap;
     }
-    HD_L(hd_kernel)(s, y, h, 0, &n);
+    HD_L(hd_kernel)(method, s, y, h, 0, &n);
     if (!(isfinite(n.z1) && isfinite(n.z2) && isfinite(n.eps))) {
-        HD_L(hd_kernel)(s, y, HD_L(hd_clamp)(h), 1, &n);
+        HD_L(hd_kernel)(method, s, y, HD_L(hd_clamp)(h), 1, &n);
         s->diag.saturated++;
     }
-    s->z1 = n.z1;
-    s->z2 = n.z2;
-    s->eps = n.eps;
-    s->gap = 0;
-    s->diag.steps++;
-    s->diag.inside_sd += (uint64_t)(n.in1 != 0);
-    s->diag.inside_sd2 += (uint64_t)(n.in1 && n.in2);
-    if (z1_out)
-        *z1_out = n.z1;
-    if (z2_out)
-        *z2_out = n.z2;
+    HD_L(hd_commit)(s, &n, z1_out, z2_out);
     return HD_OK;
+}
+
+/* One sample: the hot path (a started state with no pending gap, a finite
+ * sample and period, a finite result: the plain recursion, one compare per
+ * value) or else the full rule. */
+HD_ALWAYS_INLINE hd_status HD_L(hd_step)(HD_TYPE(diff) *s, hd_method method, HD_T y,
+                                         HD_T h_k, int dt, HD_T *z1_out, HD_T *z2_out)
+{
+    if (s->started & (s->gap == 0) & (HD_FABS(y) <= HD_TMAX) &
+        (!dt || HD_L(hd_positive)(h_k))) {
+        HD_L(hd_next) n;
+        HD_L(hd_kernel)(method, s, y, h_k, 0, &n);
+        if ((HD_FABS(n.z1) <= HD_TMAX) & (HD_FABS(n.z2) <= HD_TMAX) &
+            (HD_FABS(n.eps) <= HD_TMAX)) {
+            HD_L(hd_commit)(s, &n, z1_out, z2_out);
+            return HD_OK;
+        }
+    }
+    return HD_L(hd_step_full)(s, y, h_k, dt, z1_out, z2_out);
+}
+
+/* Backward difference of one channel (methods.md, BD) with the state in
+ * locals and the step counter added once at the end: z2 = (y_k - y_{k-1})/h,
+ * z1 = y_k. Any other case (not started, gap, bad sample, overflow) goes
+ * through hd_step_full with the state written back first, so the results and
+ * counters are those of the per-sample rule. y, z1_out, z2_out: strides ys,
+ * os (elements); outputs may be NULL. */
+static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys,
+                                   HD_T *z1_out, HD_T *z2_out, ptrdiff_t os, size_t n)
+{
+    const HD_T h = s->p.h;
+    hd_status last = HD_OK;
+    uint64_t hot = 0;
+    HD_T z1 = s->z1, z2 = s->z2;
+    int ready = s->started && s->gap == 0; /* hot path allowed */
+    size_t k;
+    for (k = 0; k < n; ++k) {
+        const HD_T yk = y[(ptrdiff_t)k * ys];
+        HD_T v1 = yk, v2 = (yk - z1) / h;
+        if (!(ready & (HD_FABS(yk) <= HD_TMAX) & (HD_FABS(v2) <= HD_TMAX))) {
+            hd_status st;
+            s->z1 = z1;
+            s->z2 = z2;
+            st = HD_L(hd_step_full)(s, yk, h, 0, &v1, &v2);
+            if (st != HD_OK)
+                last = st;
+            z1 = s->z1;
+            z2 = s->z2;
+            ready = s->started && s->gap == 0;
+        } else {
+            z1 = v1;
+            z2 = v2;
+            ++hot;
+        }
+        if (z1_out)
+            z1_out[(ptrdiff_t)k * os] = v1;
+        if (z2_out)
+            z2_out[(ptrdiff_t)k * os] = v2;
+    }
+    s->z1 = z1;
+    s->z2 = z2;
+    s->diag.steps += hot;
+    return last;
+}
+
+/* The block loop over channels side by side: time outer, channel inner, so
+ * that the independent recursions of the channels overlap. Sample k of
+ * channel c is y[c*ycs + k*yts]; its outputs z1[c*ocs + k*ots] (same for
+ * z2). hk: one period per sample shared by the channels (dt = 1), or unused.
+ * method and dt are compile-time constants at every call (see hd_block). */
+HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method method, int dt,
+                                        const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts,
+                                        const HD_T *hk, HD_T *z1, HD_T *z2, ptrdiff_t ocs,
+                                        ptrdiff_t ots, size_t n)
+{
+    hd_status last = HD_OK;
+    size_t k, c;
+    for (k = 0; k < n; ++k) {
+        const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
+        for (c = 0; c < nc; ++c) {
+            HD_T v1, v2;
+            HD_TYPE(diff) *s = &st[c];
+            hd_status r = HD_L(hd_step)(s, method, y[yk + (ptrdiff_t)c * ycs],
+                                        dt ? hk[k] : s->p.h, dt, &v1, &v2);
+            if (r != HD_OK)
+                last = r;
+            if (z1)
+                z1[ok + (ptrdiff_t)c * ocs] = v1;
+            if (z2)
+                z2[ok + (ptrdiff_t)c * ocs] = v2;
+        }
+    }
+    return last;
+}
+
+/* One instance of hd_run per method (and per channel count 1 / many, per dt):
+ * one recursion per method, specialised by constant folding. */
+#define HD_RUN_CASE(M)                                                                   \
+    case M:                                                                              \
+        return nc == 1 ? HD_L(hd_run)(st, 1, M, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n)  \
+                       : HD_L(hd_run)(st, nc, M, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n)
+
+static hd_status HD_L(hd_block_h)(HD_TYPE(diff) *st, size_t nc, hd_method method,
+                                  const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts, HD_T *z1,
+                                  HD_T *z2, ptrdiff_t ocs, ptrdiff_t ots, size_t n)
+{
+    const int dt = 0;
+    const HD_T *hk = 0;
+    if (method == HD_METHOD_BD && nc == 1)
+        return HD_L(hd_bd_block)(st, y, yts, z1, z2, ots, n);
+    switch (method) {
+    HD_RUN_CASE(HD_METHOD_E2D);
+    HD_RUN_CASE(HD_METHOD_IMPLICIT);
+    HD_RUN_CASE(HD_METHOD_SIDES);
+    HD_RUN_CASE(HD_METHOD_SIDL);
+    HD_RUN_CASE(HD_METHOD_SIDP);
+    HD_RUN_CASE(HD_METHOD_SIDMP);
+    HD_RUN_CASE(HD_METHOD_SIHD1);
+    HD_RUN_CASE(HD_METHOD_SIHD2);
+    case HD_METHOD_BD:
+    default:
+        return HD_L(hd_run)(st, nc, HD_METHOD_BD, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
+    }
+}
+
+static hd_status HD_L(hd_block_dt)(HD_TYPE(diff) *st, size_t nc, hd_method method,
+                                   const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts, const HD_T *hk,
+                                   HD_T *z1, HD_T *z2, ptrdiff_t ocs, ptrdiff_t ots, size_t n)
+{
+    const int dt = 1;
+    switch (method) {
+    HD_RUN_CASE(HD_METHOD_E2D);
+    HD_RUN_CASE(HD_METHOD_IMPLICIT);
+    HD_RUN_CASE(HD_METHOD_SIDES);
+    HD_RUN_CASE(HD_METHOD_SIDL);
+    HD_RUN_CASE(HD_METHOD_SIDP);
+    HD_RUN_CASE(HD_METHOD_SIDMP);
+    HD_RUN_CASE(HD_METHOD_SIHD1);
+    HD_RUN_CASE(HD_METHOD_SIHD2);
+    case HD_METHOD_BD:
+    default:
+        return HD_L(hd_run)(st, nc, HD_METHOD_BD, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
+    }
+}
+#undef HD_RUN_CASE
+
+/* Checks of the multi-channel calls: pointers, and one method for all. */
+static hd_status HD_L(hd_multi_check)(const HD_TYPE(diff) *st, size_t nc, const HD_T *y,
+                                      const HD_T *h, int dt, size_t n)
+{
+    size_t c;
+    if (nc == 0)
+        return HD_OK;
+    if (st == 0 || (n > 0 && (y == 0 || (dt && h == 0))))
+        return HD_ERR_NULL;
+    for (c = 1; c < nc; ++c)
+        if (st[c].p.method != st[0].p.method)
+            return HD_ERR_METHOD;
+    return HD_OK;
+}
+
+/* Outputs of the single-sample calls may be NULL; the internal steps always
+ * write both. */
+HD_ALWAYS_INLINE hd_status HD_L(hd_step_api)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int dt,
+                                             HD_T *z1_out, HD_T *z2_out)
+{
+    HD_T v1, v2;
+    hd_status st = HD_L(hd_step)(s, s->p.method, y, h_k, dt, &v1, &v2);
+    if (z1_out)
+        *z1_out = v1;
+    if (z2_out)
+        *z2_out = v2;
+    return st;
 }
 
 hd_status HD_FN(diff, step)(HD_TYPE(diff) *state, HD_T y, HD_T *z1_out, HD_T *z2_out)
 {
     if (state == 0)
         return HD_ERR_NULL;
-    return HD_L(hd_step)(state, y, state->p.h, 0, z1_out, z2_out);
+    return HD_L(hd_step_api)(state, y, state->p.h, 0, z1_out, z2_out);
 }
 
 hd_status HD_FN(diff, step_dt)(HD_TYPE(diff) *state, HD_T y, HD_T h_k,
@@ -189,45 +382,46 @@ hd_status HD_FN(diff, step_dt)(HD_TYPE(diff) *state, HD_T y, HD_T h_k,
 {
     if (state == 0)
         return HD_ERR_NULL;
-    return HD_L(hd_step)(state, y, h_k, 1, z1_out, z2_out);
+    return HD_L(hd_step_api)(state, y, h_k, 1, z1_out, z2_out);
 }
 
 hd_status HD_FN(diff, process)(HD_TYPE(diff) *state, const HD_T *y,
                                HD_T *z1_out, HD_T *z2_out, size_t n)
 {
-    hd_status last = HD_OK;
-    size_t i;
     if (state == 0 || (y == 0 && n > 0))
         return HD_ERR_NULL;
-    for (i = 0; i < n; ++i) {
-        HD_T v1, v2;
-        hd_status st = HD_L(hd_step)(state, y[i], state->p.h, 0, &v1, &v2);
-        if (st != HD_OK)
-            last = st;
-        if (z1_out)
-            z1_out[i] = v1;
-        if (z2_out)
-            z2_out[i] = v2;
-    }
-    return last;
+    return HD_L(hd_block_h)(state, 1, state->p.method, y, 0, 1, z1_out, z2_out, 0, 1, n);
 }
 
 hd_status HD_FN(diff, process_dt)(HD_TYPE(diff) *state, const HD_T *y, const HD_T *h,
                                   HD_T *z1_out, HD_T *z2_out, size_t n)
 {
-    hd_status last = HD_OK;
-    size_t i;
     if (state == 0 || ((y == 0 || h == 0) && n > 0))
         return HD_ERR_NULL;
-    for (i = 0; i < n; ++i) {
-        HD_T v1, v2;
-        hd_status st = HD_L(hd_step)(state, y[i], h[i], 1, &v1, &v2);
-        if (st != HD_OK)
-            last = st;
-        if (z1_out)
-            z1_out[i] = v1;
-        if (z2_out)
-            z2_out[i] = v2;
-    }
-    return last;
+    return HD_L(hd_block_dt)(state, 1, state->p.method, y, 0, 1, h, z1_out, z2_out, 0, 1, n);
+}
+
+hd_status HD_FN(diff, process_multi)(HD_TYPE(diff) *states, size_t n_channels, const HD_T *y,
+                                     ptrdiff_t y_ch_stride, ptrdiff_t y_t_stride,
+                                     HD_T *z1_out, HD_T *z2_out, ptrdiff_t out_ch_stride,
+                                     ptrdiff_t out_t_stride, size_t n)
+{
+    hd_status st = HD_L(hd_multi_check)(states, n_channels, y, 0, 0, n);
+    if (st != HD_OK || n_channels == 0)
+        return st;
+    return HD_L(hd_block_h)(states, n_channels, states[0].p.method, y, y_ch_stride, y_t_stride,
+                            z1_out, z2_out, out_ch_stride, out_t_stride, n);
+}
+
+hd_status HD_FN(diff, process_multi_dt)(HD_TYPE(diff) *states, size_t n_channels,
+                                        const HD_T *y, ptrdiff_t y_ch_stride,
+                                        ptrdiff_t y_t_stride, const HD_T *h, HD_T *z1_out,
+                                        HD_T *z2_out, ptrdiff_t out_ch_stride,
+                                        ptrdiff_t out_t_stride, size_t n)
+{
+    hd_status st = HD_L(hd_multi_check)(states, n_channels, y, h, 1, n);
+    if (st != HD_OK || n_channels == 0)
+        return st;
+    return HD_L(hd_block_dt)(states, n_channels, states[0].p.method, y, y_ch_stride,
+                             y_t_stride, h, z1_out, z2_out, out_ch_stride, out_t_stride, n);
 }

@@ -11,11 +11,11 @@
  *     h k2 |e|^(2a-1) N_2     = (1-theta) e / h
  *     h k2 |e|^(2a-1) N_1     = (k2 / k1) (1-theta) |e|^a sign(e)
  * Outside: h k1 |e|^a sign(e) and h k2 |e|^(2a-1) sign(e).
+ * method: one of the four (a constant in the block loops).
  */
-static inline void HD_L(hd_k_projector)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
-                                        HD_L(hd_next) *o)
+static inline void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
+                                        HD_T h, int sat, HD_L(hd_next) *o)
 {
-    const hd_method method = s->p.method;
     const HD_T om = HD_C(1.0) - s->p.theta; /* 1 - theta, in (0, 1] */
     HD_T e = HD_SAT(y - s->z1), a, ea, eb, dz1, dz2;
     HD_T hk1 = HD_SAT(h * s->k1), hk2 = HD_SAT(h * s->k2);

@@ -110,3 +110,30 @@ hd_status HD_FN(cascade, process)(HD_TYPE(cascade) *cascade, const HD_T *y,
                                   HD_T *const *out, size_t n);
 hd_status HD_FN(cascade, process_dt)(HD_TYPE(cascade) *cascade, const HD_T *y,
                                      const HD_T *h, HD_T *const *out, size_t n);
+
+/* Several channels side by side, all with the same method (their other
+ * parameters may differ): n samples of each of the n_channels states, the
+ * channel loop inside the time loop so that the channels' independent
+ * recursions overlap. Sample k of channel c is y[c*y_ch_stride +
+ * k*y_t_stride], its outputs z1_out[c*out_ch_stride + k*out_t_stride] (same
+ * for z2_out); strides are in elements and may be negative. Planar data
+ * (channels, samples): y_ch_stride = n, y_t_stride = 1; interleaved:
+ * y_ch_stride = 1, y_t_stride = n_channels. Outputs may be NULL; they may
+ * alias y element for element (same strides: in-place processing). Results
+ * and counters are bitwise those of one process call per channel. Returns
+ * HD_ERR_NULL (states NULL with n_channels > 0, or y NULL with n > 0),
+ * HD_ERR_METHOD if the states do not share one method (nothing is changed
+ * then), else HD_OK or the status of the last rejected sample (in time
+ * order, then channel order). */
+hd_status HD_FN(diff, process_multi)(HD_TYPE(diff) *states, size_t n_channels, const HD_T *y,
+                                     ptrdiff_t y_ch_stride, ptrdiff_t y_t_stride,
+                                     HD_T *z1_out, HD_T *z2_out, ptrdiff_t out_ch_stride,
+                                     ptrdiff_t out_t_stride, size_t n);
+
+/* The same with per-sample periods h[k] (see step_dt), shared by every
+ * channel; HD_ERR_NULL also if h is NULL with n > 0. */
+hd_status HD_FN(diff, process_multi_dt)(HD_TYPE(diff) *states, size_t n_channels,
+                                        const HD_T *y, ptrdiff_t y_ch_stride,
+                                        ptrdiff_t y_t_stride, const HD_T *h, HD_T *z1_out,
+                                        HD_T *z2_out, ptrdiff_t out_ch_stride,
+                                        ptrdiff_t out_t_stride, size_t n);

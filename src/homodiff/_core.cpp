@@ -3,7 +3,8 @@
 // No policy here (that is homodiff/differentiators.py): a "bank" holds one C
 // state per channel (hd_diff_f64 or hd_cascade_f64) and runs the C process /
 // process_dt / step / step_dt over C-contiguous float64 arrays shaped
-// (channels, samples), with the GIL released for blocks.
+// (channels, samples), with the GIL released for blocks; a single
+// differentiator bank runs all its channels in one process_multi call.
 //
 // Outputs use one layout for both kinds (methods.md, Cascade):
 //   out[0] = position (stage 0 z1), out[j] = stage j-1 z2 (j-th derivative),
@@ -20,7 +21,9 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <tuple>
@@ -83,20 +86,41 @@ inline const hd_diff_f64 &stage(const hd_cascade_f64 &c, unsigned k) { return c.
 inline void reset_one(hd_diff_f64 &s) { hd_diff_f64_reset(&s); }
 inline void reset_one(hd_cascade_f64 &c) { hd_cascade_f64_reset(&c); }
 
-// Block of n samples of one channel; out[j] points to n values (j = 0..K).
-inline void process_one(hd_diff_f64 &s, const double *y, double *const *out, size_t n) {
-    hd_diff_f64_process(&s, y, out[0], out[1], n);
+// Block of n samples of C channels, planar: y (C, n), out[j] (C, n) for
+// j = 0..K. A single differentiator runs every channel in one
+// hd_diff_f64_process_multi call (the channel loop inside the time loop;
+// bitwise equal to one process call per channel); a cascade runs its
+// channels one after the other. The multi calls take at most kGroup channels
+// each: enough to overlap the recursions, few enough that the 3 * kGroup
+// streams of a planar block stay in the cache and the prefetchers' reach.
+constexpr size_t kGroup = 16;
+inline void process_block(hd_diff_f64 *s, size_t C, const double *y, double *out, size_t n) {
+    const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
+    for (size_t g = 0; g < C; g += kGroup)
+        hd_diff_f64_process_multi(s + g, std::min(kGroup, C - g), y + g * n, cs, 1,
+                                  out + g * n, out + (C + g) * n, cs, 1, n);
 }
-inline void process_one(hd_cascade_f64 &c, const double *y, double *const *out, size_t n) {
-    hd_cascade_f64_process(&c, y, out, n);
+inline void process_block(hd_cascade_f64 *c, size_t C, const double *y, double *out, size_t n) {
+    std::vector<double *> ptr(c[0].n_stages + 1);
+    for (size_t i = 0; i < C; ++i) {
+        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = out + (j * C + i) * n;
+        hd_cascade_f64_process(&c[i], y + i * n, ptr.data(), n);
+    }
 }
-inline void process_dt_one(hd_diff_f64 &s, const double *y, const double *h,
-                           double *const *out, size_t n) {
-    hd_diff_f64_process_dt(&s, y, h, out[0], out[1], n);
+inline void process_dt_block(hd_diff_f64 *s, size_t C, const double *y, const double *h,
+                             double *out, size_t n) {
+    const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
+    for (size_t g = 0; g < C; g += kGroup)
+        hd_diff_f64_process_multi_dt(s + g, std::min(kGroup, C - g), y + g * n, cs, 1, h,
+                                     out + g * n, out + (C + g) * n, cs, 1, n);
 }
-inline void process_dt_one(hd_cascade_f64 &c, const double *y, const double *h,
-                           double *const *out, size_t n) {
-    hd_cascade_f64_process_dt(&c, y, h, out, n);
+inline void process_dt_block(hd_cascade_f64 *c, size_t C, const double *y, const double *h,
+                             double *out, size_t n) {
+    std::vector<double *> ptr(c[0].n_stages + 1);
+    for (size_t i = 0; i < C; ++i) {
+        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = out + (j * C + i) * n;
+        hd_cascade_f64_process_dt(&c[i], y + i * n, h, ptr.data(), n);
+    }
 }
 // One sample; out: K + 1 values.
 inline void step_one(hd_diff_f64 &s, double y, double *out) {
@@ -128,15 +152,11 @@ public:
     void process(CArr2 y, OArr3 out) {
         const size_t C = check_block(y, out);
         const size_t n = y.shape(1);
-        const unsigned K1 = outputs();
+        if (C == 0 || n == 0) return;
         const double *yp = y.data();
         double *op = out.data();
         nb::gil_scoped_release release;
-        std::vector<double *> ptr(K1);
-        for (size_t c = 0; c < C; ++c) {
-            for (unsigned j = 0; j < K1; ++j) ptr[j] = op + (j * C + c) * n;
-            process_one(st_[c], yp + c * n, ptr.data(), n);
-        }
+        process_block(st_.data(), C, yp, op, n);
     }
 
     void process_dt(CArr2 y, CArr1 h, OArr3 out) {
@@ -144,16 +164,12 @@ public:
         const size_t n = y.shape(1);
         if (h.shape(0) != n)
             throw nb::value_error("process_dt: h must have one period per sample");
-        const unsigned K1 = outputs();
+        if (C == 0 || n == 0) return;
         const double *yp = y.data();
         const double *hp = h.data();
         double *op = out.data();
         nb::gil_scoped_release release;
-        std::vector<double *> ptr(K1);
-        for (size_t c = 0; c < C; ++c) {
-            for (unsigned j = 0; j < K1; ++j) ptr[j] = op + (j * C + c) * n;
-            process_dt_one(st_[c], yp + c * n, hp, ptr.data(), n);
-        }
+        process_dt_block(st_.data(), C, yp, hp, op, n);
     }
 
     // One sample per channel: y (C,), out (K+1, C).

@@ -19,8 +19,8 @@ static inline void HD_L(hd_k_bd)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat
 static inline void HD_L(hd_k_e2d)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
                                   HD_L(hd_next) *o)
 {
-    HD_T e = HD_SAT(y - s->z1), a, ea, eb;
-    HD_L(hd_powers)(e, s->p.alpha, &a, &ea, &eb);
+    HD_T e = HD_SAT(y - s->z1), ia, ea, eb;
+    HD_L(hd_powers)(e, s->p.alpha, &ia, &ea, &eb);
     o->z1 = HD_SAT(s->z1 + HD_SAT(h * HD_SAT(s->z2 + HD_SAT(s->k1 * ea))));
     o->z2 = HD_SAT(s->z2 + HD_SAT(HD_SAT(h * s->k2) * eb));
     o->eps = s->eps;

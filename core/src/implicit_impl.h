@@ -11,7 +11,7 @@ static inline void HD_L(hd_k_implicit)(const HD_TYPE(diff) *s, HD_T y, HD_T h, i
     HD_T b = HD_SAT(HD_SAT(y - s->z1) - HD_SAT(h * s->z2));
     HD_T B = HD_FABS(b), sb = HD_L(hd_sign)(b);
     HD_T hk1 = HD_SAT(h * s->k1), hk2 = HD_SAT(h * s->k2), c2 = HD_SAT(hk2 * h);
-    HD_T ep, a, xa, xb;
+    HD_T ep, ia, xa, xb;
     o->eps = s->eps;
     o->in1 = o->in2 = 0;
     if (alpha == HD_C(0.5)) {
@@ -46,7 +46,7 @@ static inline void HD_L(hd_k_implicit)(const HD_TYPE(diff) *s, HD_T y, HD_T h, i
         }
         ep = sb * r;
     }
-    HD_L(hd_powers)(ep, alpha, &a, &xa, &xb);
+    HD_L(hd_powers)(ep, alpha, &ia, &xa, &xb);
     o->z1 = HD_SAT(y - ep);
     o->z2 = HD_SAT(s->z2 + HD_SAT(hk2 * xb));
 }

@@ -33,36 +33,39 @@ static inline HD_T HD_L(hd_sign)(HD_T x)
 /*
  * All the powers of one error from a single pow-class call (methods.md,
  * Notation; the speed rule of the core):
- *   a  = |x|^(1-alpha)                 (sqrt at alpha = 0.5, 1 at alpha = 1)
- *   xa = |x|^alpha sign(x)      = x / a
- *   xb = |x|^(2alpha-1) sign(x) = x / a^2   (exactly sign(x) at alpha = 0.5)
- * with xa = xb = 0 at x = 0 (sign(0) = 0) and a = |0|^(1-alpha) (1 at
- * alpha = 1, as pow(0, 0) = 1). For finite x all three are finite: a >= 1
- * if |x| >= 1, else a >= |x|^(1/2) > 0.
+ *   ia = |x|^(alpha-1) = 1 / |x|^(1-alpha)   (1/sqrt at alpha = 0.5, 1 at 1)
+ *   xa = |x|^alpha sign(x)      = x ia
+ *   xb = |x|^(2alpha-1) sign(x) = x ia^2      (exactly sign(x) at alpha = 0.5)
+ * The negative exponent leaves only multiplications after the pow (no
+ * division on the recursion's critical path); each result is a few roundings
+ * from the exact value. At x = 0: xa = xb = 0 (sign(0) = 0) and ia = +inf
+ * (|0|^(alpha-1); 1 at alpha = 1, as |0|^0 = 1). For finite x != 0, ia, xa
+ * and xb are finite: |x| >= the smallest subnormal and alpha - 1 >= -1/2 give
+ * ia < 2^538.
  */
-static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *a, HD_T *xa, HD_T *xb)
+static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *ia, HD_T *xa, HD_T *xb)
 {
     HD_T ax = HD_FABS(x);
     if (alpha == HD_C(1.0)) {
-        *a = HD_C(1.0);
+        *ia = HD_C(1.0);
         *xa = x;
         *xb = x;
         return;
     }
     if (x == 0) {
-        *a = 0;
+        *ia = (HD_T)HUGE_VAL;
         *xa = 0;
         *xb = 0;
         return;
     }
     if (alpha == HD_C(0.5)) {
-        *a = HD_SQRT(ax);
-        *xa = x / *a;
+        *ia = HD_C(1.0) / HD_SQRT(ax);
+        *xa = x * *ia;
         *xb = HD_L(hd_sign)(x);
     } else {
-        *a = HD_POW(ax, HD_C(1.0) - alpha);
-        *xa = x / *a;
-        *xb = *xa / *a;
+        *ia = HD_POW(ax, alpha - HD_C(1.0));
+        *xa = x * *ia;
+        *xb = *xa * *ia;
     }
 }
 

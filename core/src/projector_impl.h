@@ -5,31 +5,40 @@
  * p = q(1-a), l_q = lambda_q (mu h)^q = k_q h^q,
  *     inside_q  <=>  (1-theta) |e|^p < l_q,
  *     N_q = (1-theta) |e|^p sign(e) / l_q  inside,  sign(e) outside.
- * With a = |e|^(1-a) (one pow-class call): |e|^p = a (q = 1), a^2 (q = 2),
- * and inside the products with the gains simplify exactly:
+ * With ia = |e|^(a-1) (one pow-class call, hd_powers): inside_q <=>
+ * (1-theta) < l_q ia^q, and inside the products with the gains simplify
+ * exactly:
  *     h k1 |e|^a N_1          = (1-theta) e
  *     h k2 |e|^(2a-1) N_2     = (1-theta) e / h
- *     h k2 |e|^(2a-1) N_1     = (k2 / k1) (1-theta) |e|^a sign(e)
- * Outside: h k1 |e|^a sign(e) and h k2 |e|^(2a-1) sign(e).
+ *     h k2 |e|^(2a-1) N_1     = ((1-theta) k2 / k1) |e|^a sign(e)
+ * Outside: h k1 |e|^a sign(e) and h k2 |e|^(2a-1) sign(e). Everything that
+ * does not need the power ((1-theta) e / h, (1-theta) k2 / k1) is computed
+ * beside it, so only multiplications, compares and selects follow the pow.
+ * The selects stay branches: a correctly predicted one takes the pow off
+ * the recursion's critical path when the taken side does not need it
+ * (inside SD: dz1 = (1-theta) e), and branch-free bit selects measured
+ * slower on the seeds' data (the sides are predictable there).
  * method: one of the four (a constant in the block loops).
  */
 static inline void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
                                         HD_T h, int sat, HD_L(hd_next) *o)
 {
     const HD_T om = HD_C(1.0) - s->p.theta; /* 1 - theta, in (0, 1] */
-    HD_T e = HD_SAT(y - s->z1), a, ea, eb, dz1, dz2;
-    HD_T hk1 = HD_SAT(h * s->k1), hk2 = HD_SAT(h * s->k2);
+    HD_T e = HD_SAT(y - s->z1), ia, ea, eb, dz1, dz2, dz2_sd2, g21;
+    HD_T hk1 = HD_SAT(h * s->k1), hk2 = HD_SAT(h * s->k2), l2 = HD_SAT(hk2 * h);
     int in1, in2;
-    HD_L(hd_powers)(e, s->p.alpha, &a, &ea, &eb);
-    in1 = om * a < hk1;
-    in2 = om * (a * a) < HD_SAT(hk2 * h);
+    HD_L(hd_powers)(e, s->p.alpha, &ia, &ea, &eb);
+    in1 = om < HD_SAT(hk1 * ia);
+    in2 = om < HD_SAT(HD_SAT(l2 * ia) * ia);
     /* h k1 |e|^a N_1 */
     dz1 = in1 ? om * e : HD_SAT(hk1 * ea);
     /* h k2 |e|^(2a-1) N_q, times the flag E = inside_1 for SIHD-1/2 */
     if (method == HD_METHOD_SIHD2) {
-        dz2 = !in1 ? 0 : (in2 ? HD_SAT(om * e / h) : HD_SAT(hk2 * eb));
+        dz2_sd2 = HD_SAT(om * e / h);
+        dz2 = !in1 ? 0 : (in2 ? dz2_sd2 : HD_SAT(hk2 * eb));
     } else {
-        dz2 = in1 ? HD_SAT(HD_SAT(s->k2 * (om * ea)) / s->k1) : HD_SAT(hk2 * eb);
+        g21 = HD_SAT(HD_SAT(s->k2 * om) / s->k1);
+        dz2 = in1 ? HD_SAT(g21 * ea) : HD_SAT(hk2 * eb);
         if (method == HD_METHOD_SIHD1 && !in1)
             dz2 = 0;
     }

@@ -228,26 +228,28 @@ static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys
     const HD_T h = s->p.h;
     hd_status last = HD_OK;
     uint64_t hot = 0;
-    HD_T z1 = s->z1, z2 = s->z2;
+    HD_T z1 = s->z1; /* the only value carried from sample to sample */
     int ready = s->started && s->gap == 0; /* hot path allowed */
     size_t k;
     for (k = 0; k < n; ++k) {
         const HD_T yk = y[(ptrdiff_t)k * ys];
         HD_T v1 = yk, v2 = (yk - z1) / h;
-        if (!(ready & (HD_FABS(yk) <= HD_TMAX) & (HD_FABS(v2) <= HD_TMAX))) {
+        if (ready & (HD_FABS(yk) <= HD_TMAX) & (HD_FABS(v2) <= HD_TMAX)) {
+            z1 = yk;
+            s->z2 = v2; /* a store, not a register: keeps the division off the
+                           loop-carried chain */
+            ++hot;
+        } else {
+            HD_T w1, w2;
             hd_status st;
             s->z1 = z1;
-            s->z2 = z2;
-            st = HD_L(hd_step_full)(s, yk, h, 0, &v1, &v2);
+            st = HD_L(hd_step_full)(s, yk, h, 0, &w1, &w2);
             if (st != HD_OK)
                 last = st;
+            v1 = w1;
+            v2 = w2;
             z1 = s->z1;
-            z2 = s->z2;
             ready = s->started && s->gap == 0;
-        } else {
-            z1 = v1;
-            z2 = v2;
-            ++hot;
         }
         if (z1_out)
             z1_out[(ptrdiff_t)k * os] = v1;
@@ -255,7 +257,6 @@ static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys
             z2_out[(ptrdiff_t)k * os] = v2;
     }
     s->z1 = z1;
-    s->z2 = z2;
     s->diag.steps += hot;
     return last;
 }
@@ -303,8 +304,22 @@ static hd_status HD_L(hd_block_h)(HD_TYPE(diff) *st, size_t nc, hd_method method
 {
     const int dt = 0;
     const HD_T *hk = 0;
-    if (method == HD_METHOD_BD && nc == 1)
-        return HD_L(hd_bd_block)(st, y, yts, z1, z2, ots, n);
+    if (method == HD_METHOD_BD && (nc == 1 || yts == 1)) {
+        /* BD channels one after the other, each with its samples contiguous:
+         * the channels are independent and BD (no dt) can only reject
+         * samples, so the results and the status are the same as side by
+         * side. */
+        hd_status last = HD_OK;
+        size_t c;
+        for (c = 0; c < nc; ++c) {
+            const ptrdiff_t oc = (ptrdiff_t)c * ocs;
+            hd_status r = HD_L(hd_bd_block)(&st[c], y + (ptrdiff_t)c * ycs, yts,
+                                            z1 ? z1 + oc : z1, z2 ? z2 + oc : z2, ots, n);
+            if (r != HD_OK)
+                last = r;
+        }
+        return last;
+    }
     switch (method) {
     HD_RUN_CASE(HD_METHOD_E2D);
     HD_RUN_CASE(HD_METHOD_IMPLICIT);

@@ -83,6 +83,9 @@ def run_suite(exe: Path, n: int, reps: int, n_mem: int, timeout: float = 1800) -
             m["layouts"]["interleaved_8ch"]["ns_per_sample"], ind)
         row["ratio_planar_8ch_over_independent_floor"] = ratio_summary(
             m["layouts"]["planar_8ch"]["ns_per_sample"], ind)
+        if "steps_interleaved_8ch" in m["layouts"]:
+            row["ratio_steps_8ch_over_independent_floor"] = ratio_summary(
+                m["layouts"]["steps_interleaved_8ch"]["ns_per_sample"], ind)
         rows.append(row)
     out = {k: raw[k] for k in ("compiler", "compiler_version", "flags", "homodiff_version",
                                "n", "channels", "reps", "n_mem", "floor_exponent")}

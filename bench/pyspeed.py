@@ -72,6 +72,10 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
                log=print) -> list[dict]:
     """For each (method, n): per repetition, the C loop (hd_diff_f64_process,
     one subprocess, one rep) then homodiff.differentiate on the same array.
+    The C loop is timed twice: with fresh output buffers (malloc + first
+    touch of the pages timed, as the Python call must allocate its outputs:
+    the fair comparison) and with reused, already touched ones (the kernel
+    alone). Both ratios are reported; the target is judged on the fair one.
     The outputs are compared at probe points (bitwise)."""
     import homodiff
 
@@ -82,7 +86,7 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
         y = bench_signal(method, n)
         path = tmpdir / f"batch_{method}_{n}.f64"
         y.tofile(path)
-        c_ns, py_ns, probe_ok = [], [], True
+        c_ns, c_fresh_ns, py_ns, probe_ok = [], [], [], True
         try:
             for r in range(reps):
                 res = cbench._run_json(
@@ -91,6 +95,7 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
                        (("lambda1", 0.0), ("lambda2", 0.0), ("mu", 1.0), ("alpha", 1.0),
                         ("theta", 0.0)))], timeout=3600)
                 c_ns.append(res["ns_per_sample"][0])
+                c_fresh_ns.append(res["ns_per_sample_fresh"][0])
                 dt, out = _time(homodiff.differentiate, y, h, method=method, **params)
                 py_ns.append(dt * 1e9 / n)
                 v = np.asarray(out.velocity)
@@ -101,13 +106,19 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
         finally:
             path.unlink(missing_ok=True)
         row = {"method": method, "n": n, "c_ns_per_sample": summary(c_ns),
+               "c_fresh_ns_per_sample": summary(c_fresh_ns),
                "python_ns_per_sample": summary(py_ns),
                "ratio_python_over_c": ratio_summary(py_ns, c_ns),
-               "outputs_equal_at_probes": probe_ok, "raw_c": c_ns, "raw_python": py_ns}
-        row["meets_target"] = row["ratio_python_over_c"]["median"] <= TARGET_BATCH_OVER_C
-        log(f"  batch {method} n={n:.0e}: C {row['c_ns_per_sample']['median']:.3g} ns, "
+               "ratio_python_over_c_fresh": ratio_summary(py_ns, c_fresh_ns),
+               "outputs_equal_at_probes": probe_ok, "raw_c": c_ns, "raw_c_fresh": c_fresh_ns,
+               "raw_python": py_ns}
+        row["meets_target"] = row["ratio_python_over_c_fresh"]["median"] <= TARGET_BATCH_OVER_C
+        row["meets_target_reused"] = row["ratio_python_over_c"]["median"] <= TARGET_BATCH_OVER_C
+        log(f"  batch {method} n={n:.0e}: C {row['c_fresh_ns_per_sample']['median']:.3g} ns fresh "
+            f"/ {row['c_ns_per_sample']['median']:.3g} reused, "
             f"Python {row['python_ns_per_sample']['median']:.3g} ns/sample, "
-            f"ratio {row['ratio_python_over_c']['median']:.3f}")
+            f"ratio {row['ratio_python_over_c_fresh']['median']:.3f} / "
+            f"{row['ratio_python_over_c']['median']:.3f}")
         if not probe_ok:
             raise cbench.BenchError(f"batch {method} n={n}: Python outputs differ from the C loop")
         rows.append(row)

@@ -78,9 +78,17 @@ def _targets(res):
             rows.append([f"C bd {dt}: memory-bound (large n, / read-1-write-2 stream floor)",
                          num(r), _ok(r <= 1.5)])
     for b in res.get("batch", []):
-        r = _med(b["ratio_python_over_c"])
-        rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop ≤ 1.10", num(r),
-                     _ok(b["meets_target"])])
+        if "ratio_python_over_c_fresh" in b:
+            r = _med(b["ratio_python_over_c_fresh"])
+            rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop with fresh outputs ≤ 1.10",
+                         num(r), _ok(b["meets_target"])])
+            r = _med(b["ratio_python_over_c"])
+            rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop with reused outputs ≤ 1.10",
+                         num(r), _ok(b["meets_target_reused"])])
+        else:
+            r = _med(b["ratio_python_over_c"])
+            rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop ≤ 1.10", num(r),
+                         _ok(b["meets_target"])])
     for p in res.get("python_loop", []):
         if "speedup" in p:
             rows.append([f"package batch vs pure-Python loop, {p['method']} (n={p['n']}) ≥ 100×",
@@ -99,14 +107,16 @@ def _c(res):
     c = res.get("c")
     if not c:
         return ""
-    out = [f"## C core\n\nEvery method through the public API (`hd_diff_*_process`, or `_step` "
+    out = [f"## C core\n\nEvery method through the public API (`hd_diff_*_process`, `_process_multi`, or `_step` "
            f"per sample), {c['n']} samples per channel, {c['reps']} repetitions interleaved over "
            "the cases. Each method runs with its seed's parameters on a recording like its seed's "
            "(CRAFT: two sines + noise + 4096-count encoder at 1 ms; pneumatic: 0.04 sin(0.15 t) + "
            "noise at 0.2 ms); *SD* is the share of steps inside the sliding domain (the branch the "
-           "projector takes). 8 channels: *interleaved* = samples `y[k*8+c]`, 8 states stepped side "
-           "by side inside the time loop (the core has no multi-channel kernel); *planar* = one "
-           "`process` call per channel. ns per sample and channel. Every layout's outputs were "
+           "projector takes). 8 channels, one `hd_diff_*_process_multi` call (the channel loop inside "
+           "the time loop): *interleaved* = samples `y[k*8+c]`, *planar* = `y[c*n+k]`; for "
+           "comparison, *8 steps* = 8 states stepped side by side with one `step` call each "
+           "(interleaved), *8 process* = one `process` call per channel (planar). ns per sample "
+           "and channel. Every layout's outputs were "
            "checked bitwise against one `process` call per channel "
            f"({'all equal' if not c['verification_failures'] else 'FAILURES'}).\n\n"]
     rows = []
@@ -116,10 +126,13 @@ def _c(res):
         rows.append([m["method"], m["dtype"].replace("float", "f"), sd,
                      fmt(L["process_1ch"]["ns_per_sample"]), fmt(L["step_1ch"]["ns_per_sample"]),
                      fmt(L["interleaved_8ch"]["ns_per_sample"]), fmt(L["planar_8ch"]["ns_per_sample"]),
+                     fmt(L["steps_interleaved_8ch"]["ns_per_sample"]) if "steps_interleaved_8ch" in L else "–",
+                     fmt(L["process_planar_8ch"]["ns_per_sample"]) if "process_planar_8ch" in L else "–",
                      num(_med(m["ratio_1ch_over_dependent_floor"])),
                      num(_med(m["ratio_8ch_over_independent_floor"]))])
     out.append(_table(["method", "type", "SD", "1 ch process", "1 ch step", "8 ch interleaved",
-                       "8 ch planar", "1 ch / dep. floor", "8 ch / indep. floor"], rows))
+                       "8 ch planar", "8 steps", "8 process", "1 ch / dep. floor",
+                       "8 ch interleaved / indep. floor"], rows))
     fl = c["floors"]
     rows = []
     names = {"pow_dependent": f"one pow per sample, dependent chain (n = {c['n']})",
@@ -139,13 +152,20 @@ def _python(res):
     if res.get("batch"):
         out.append("## Python package\n\n**Batch** `homodiff.differentiate` against the C loop "
                    "(`hd_diff_f64_process`, one subprocess per repetition, alternated with the "
-                   "Python call) on the same array; the Python figure includes allocating the "
-                   "outputs; velocities compared bitwise at 8 probe points. (SIHD-2 over 10^8 samples: "
-                   "`python -m bench --large`.)\n\n")
-        rows = [[b["method"], f"{b['n']:.0e}", fmt(b["c_ns_per_sample"]), fmt(b["python_ns_per_sample"]),
+                   "Python call) on the same array. The Python figure includes allocating its "
+                   "outputs, so the fair C figure is the one with *fresh* outputs: allocated "
+                   "(like numpy: 2 MiB-aligned with the huge-page advice from 4 MiB on) and "
+                   "first touched inside the timed region. The *reused* figure (outputs touched "
+                   "before) is the kernel alone. Velocities compared bitwise at 8 probe points. "
+                   "(SIHD-2 over 10^8 samples: `python -m bench --large`.)\n\n")
+        rows = [[b["method"], f"{b['n']:.0e}",
+                 fmt(b["c_fresh_ns_per_sample"]) if "c_fresh_ns_per_sample" in b else "–",
+                 fmt(b["c_ns_per_sample"]), fmt(b["python_ns_per_sample"]),
+                 fmt(b["ratio_python_over_c_fresh"]) if "ratio_python_over_c_fresh" in b else "–",
                  fmt(b["ratio_python_over_c"]), "yes" if b["outputs_equal_at_probes"] else "**no**"]
                 for b in res["batch"]]
-        out.append(_table(["method", "n", "C loop ns/sample", "Python ns/sample", "Python / C",
+        out.append(_table(["method", "n", "C fresh ns/sample", "C reused ns/sample",
+                           "Python ns/sample", "Python / C fresh", "Python / C reused",
                            "same outputs"], rows))
     if res.get("streaming"):
         c_step = {}

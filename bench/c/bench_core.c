@@ -1,13 +1,16 @@
 /*
  * C benchmark of the homodiff core (issue 6): nanoseconds per sample of every
  * method through the public API, double and float, one channel and NCH = 8
- * channels, beside the floors of the projector methods (one pow per sample,
+ * channels (the process_multi kernel, interleaved and planar, and the same
+ * channels stepped side by side or processed one by one), beside the floors of the projector methods (one pow per sample,
  * dependent chain and independent values) and of the memory traffic.
  *
  *   bench_core suite N REPS N_MEM          -> JSON on stdout
  *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA
  *        times hd_diff_f64_process over N float64 read from FILE (raw,
- *        native endian), for the Python batch comparison -> JSON on stdout
+ *        native endian), for the Python batch comparison, with fresh output
+ *        buffers (malloc + first touch timed, as in the Python call) and
+ *        with reused, already touched ones -> JSON on stdout
  *
  * Clock: clock_gettime(CLOCK_MONOTONIC). Every case is timed REPS times; the
  * repetitions are interleaved over the cases (rep 1 of every case, then rep
@@ -18,12 +21,16 @@
  * Before timing, a verification pass checks that every layout gives the
  * same outputs as one hd_diff_*_process call on that channel, bitwise.
  */
-#define _POSIX_C_SOURCE 199309L
+#define _POSIX_C_SOURCE 200112L
+#define _DEFAULT_SOURCE /* madvise, MADV_HUGEPAGE */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "homodiff/homodiff.h"
 
@@ -121,6 +128,25 @@ static void make_signal(double *y, size_t n, double h, signal_kind kind, int c)
     }
 }
 
+/* Fresh output memory allocated the way numpy allocates an array's data on
+ * Linux (so that the C and Python figures pay the same first-touch cost):
+ * blocks of 4 MiB and more are aligned to 2 MiB and advised to use
+ * transparent huge pages (numpy's madvise hugepage default). NULL if out of
+ * memory. */
+static void *fresh_alloc(size_t bytes)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes >= ((size_t)4 << 20)) {
+        void *p = NULL;
+        if (posix_memalign(&p, (size_t)2 << 20, bytes) != 0)
+            return NULL;
+        (void)madvise(p, bytes, MADV_HUGEPAGE);
+        return p;
+    }
+#endif
+    return malloc(bytes ? bytes : 1);
+}
+
 static void *xmalloc(size_t bytes)
 {
     void *p = malloc(bytes ? bytes : 1);
@@ -129,6 +155,29 @@ static void *xmalloc(size_t bytes)
         exit(2);
     }
     return p;
+}
+
+/* Cases of the suite. Interleaved layouts read y[k*NCH + c] and write the
+ * outputs the same way; the others are planar (y[c*n + k]). */
+typedef enum {
+    L_PROCESS_1CH = 0,      /* channel 0, one process call                     */
+    L_STEP_1CH,             /* channel 0, one step call per sample             */
+    L_INTERLEAVED,          /* process_multi, interleaved                      */
+    L_PLANAR,               /* process_multi, planar                           */
+    L_STEPS_INTERLEAVED,    /* 8 states stepped side by side, interleaved      */
+    L_PROCESS_PLANAR,       /* one process call per channel, planar            */
+    N_LAYOUTS
+} layout;
+static const char *LAYOUT_NAME[N_LAYOUTS] = {"process_1ch", "step_1ch", "interleaved_8ch",
+                                             "planar_8ch", "steps_interleaved_8ch",
+                                             "process_planar_8ch"};
+static int layout_interleaved(int L)
+{
+    return L == L_INTERLEAVED || L == L_STEPS_INTERLEAVED;
+}
+static int layout_channels(int L)
+{
+    return L == L_PROCESS_1CH || L == L_STEP_1CH ? 1 : NCH;
 }
 
 /* ---- the two flavours of the kernels ---- */
@@ -158,13 +207,6 @@ typedef struct {
     void *y_planar[2], *y_inter[2];
     void *z1a, *z2a, *z1b, *z2b;
 } flavour_data;
-
-/* Cases of the suite. */
-typedef enum {
-    L_PROCESS_1CH = 0, L_STEP_1CH, L_INTERLEAVED, L_PLANAR, N_LAYOUTS
-} layout;
-static const char *LAYOUT_NAME[N_LAYOUTS] = {"process_1ch", "step_1ch",
-                                             "interleaved_8ch", "planar_8ch"};
 
 typedef enum {
     F_POW_DEPENDENT = 0, F_POW_INDEPENDENT, F_STREAM, F_BD_LARGE, N_FLOORS
@@ -256,47 +298,38 @@ static int suite(size_t n, int reps, size_t n_mem)
             make_state_f32(&st32[c], cfg);
         }
         /* reference: one process call per channel (planar) into a */
-        run_planar_f64(st64, d[0].y_planar[s], d[0].z1a, d[0].z2a, n);
-        run_planar_f32(st32, d[1].y_planar[s], d[1].z1a, d[1].z2a, n);
+        run_layout_f64(L_PROCESS_PLANAR, st64, d[0].y_planar[s], d[0].y_inter[s], d[0].z1a, d[0].z2a, n);
+        run_layout_f32(L_PROCESS_PLANAR, st32, d[1].y_planar[s], d[1].y_inter[s], d[1].z1a, d[1].z2a, n);
         diag[0][m] = st64[0].diag;
         diag[1][m] = st32[0].diag;
-        for (f = 0; f < 2; ++f)
-            for (L = 0; L < N_LAYOUTS; ++L) {
-                mismatch[f][m][L] = 0;
-                maxdiff[f][m][L] = 0.0;
-            }
-        /* process_1ch is the reference itself; step_1ch on channel 0 */
-        run_step_f64(&st64[0], d[0].y_planar[s], d[0].z1b, d[0].z2b, n);
-        run_step_f32(&st32[0], d[1].y_planar[s], d[1].z1b, d[1].z2b, n);
-        {
-            double md1, md2;
-            mismatch[0][m][L_STEP_1CH] =
-                count_mismatch_f64(d[0].z1a, d[0].z1b, n, &md1) +
-                count_mismatch_f64(d[0].z2a, d[0].z2b, n, &md2);
-            maxdiff[0][m][L_STEP_1CH] = md1 > md2 ? md1 : md2;
-            mismatch[1][m][L_STEP_1CH] =
-                count_mismatch_f32(d[1].z1a, d[1].z1b, n, &md1) +
-                count_mismatch_f32(d[1].z2a, d[1].z2b, n, &md2);
-            maxdiff[1][m][L_STEP_1CH] = md1 > md2 ? md1 : md2;
+        /* every other layout into b, compared value by value (channel 0
+         * only for the one-channel layouts) */
+        for (L = 0; L < N_LAYOUTS; ++L) {
+            size_t bad64 = 0, bad32 = 0;
+            double md64 = 0.0, md32 = 0.0;
+            const size_t nch = (size_t)layout_channels(L);
+            run_layout_f64(L, st64, d[0].y_planar[s], d[0].y_inter[s], d[0].z1b, d[0].z2b, n);
+            run_layout_f32(L, st32, d[1].y_planar[s], d[1].y_inter[s], d[1].z1b, d[1].z2b, n);
+            for (c = 0; c < nch; ++c)
+                for (k = 0; k < n; ++k) {
+                    const size_t pi = c * n + k, bi = layout_interleaved(L) ? k * NCH + c : pi;
+                    const double a64[2] = {((double *)d[0].z1a)[pi], ((double *)d[0].z2a)[pi]};
+                    const double b64[2] = {((double *)d[0].z1b)[bi], ((double *)d[0].z2b)[bi]};
+                    const float a32[2] = {((float *)d[1].z1a)[pi], ((float *)d[1].z2a)[pi]};
+                    const float b32[2] = {((float *)d[1].z1b)[bi], ((float *)d[1].z2b)[bi]};
+                    double md;
+                    bad64 += count_mismatch_f64(a64, b64, 2, &md);
+                    if (!(md <= md64))
+                        md64 = md;
+                    bad32 += count_mismatch_f32(a32, b32, 2, &md);
+                    if (!(md <= md32))
+                        md32 = md;
+                }
+            mismatch[0][m][L] = bad64;
+            maxdiff[0][m][L] = md64;
+            mismatch[1][m][L] = bad32;
+            maxdiff[1][m][L] = md32;
         }
-        /* interleaved into b, compared channel by channel */
-        run_interleaved_f64(st64, d[0].y_inter[s], d[0].z1b, d[0].z2b, n);
-        run_interleaved_f32(st32, d[1].y_inter[s], d[1].z1b, d[1].z2b, n);
-        for (c = 0; c < NCH; ++c)
-            for (k = 0; k < n; ++k) {
-                const size_t pi = c * n + k, ii = k * NCH + c;
-                const double a64[2] = {((double *)d[0].z1a)[pi], ((double *)d[0].z2a)[pi]};
-                const double b64[2] = {((double *)d[0].z1b)[ii], ((double *)d[0].z2b)[ii]};
-                const float a32[2] = {((float *)d[1].z1a)[pi], ((float *)d[1].z2a)[pi]};
-                const float b32[2] = {((float *)d[1].z1b)[ii], ((float *)d[1].z2b)[ii]};
-                double md;
-                mismatch[0][m][L_INTERLEAVED] += count_mismatch_f64(a64, b64, 2, &md);
-                if (!(md <= maxdiff[0][m][L_INTERLEAVED]))
-                    maxdiff[0][m][L_INTERLEAVED] = md;
-                mismatch[1][m][L_INTERLEAVED] += count_mismatch_f32(a32, b32, 2, &md);
-                if (!(md <= maxdiff[1][m][L_INTERLEAVED]))
-                    maxdiff[1][m][L_INTERLEAVED] = md;
-            }
     }
 
     /* ---- timed passes, repetitions interleaved over the cases ---- */
@@ -312,23 +345,13 @@ static int suite(size_t n, int reps, size_t n_mem)
                 for (L = 0; L < N_LAYOUTS; ++L) {
                     const double t0 = now_ns();
                     double t1;
-                    size_t steps = n;
+                    const size_t steps = (size_t)layout_channels(L) * n;
                     if (f == 0) {
-                        switch ((layout)L) {
-                        case L_PROCESS_1CH: run_process_f64(&st64[0], d[0].y_planar[s], d[0].z1a, d[0].z2a, n); break;
-                        case L_STEP_1CH: run_step_f64(&st64[0], d[0].y_planar[s], d[0].z1a, d[0].z2a, n); break;
-                        case L_INTERLEAVED: run_interleaved_f64(st64, d[0].y_inter[s], d[0].z1a, d[0].z2a, n); steps = total; break;
-                        default: run_planar_f64(st64, d[0].y_planar[s], d[0].z1a, d[0].z2a, n); steps = total; break;
-                        }
+                        run_layout_f64(L, st64, d[0].y_planar[s], d[0].y_inter[s], d[0].z1a, d[0].z2a, n);
                         t1 = now_ns();
                         sink += ((double *)d[0].z2a)[n - 1];
                     } else {
-                        switch ((layout)L) {
-                        case L_PROCESS_1CH: run_process_f32(&st32[0], d[1].y_planar[s], d[1].z1a, d[1].z2a, n); break;
-                        case L_STEP_1CH: run_step_f32(&st32[0], d[1].y_planar[s], d[1].z1a, d[1].z2a, n); break;
-                        case L_INTERLEAVED: run_interleaved_f32(st32, d[1].y_inter[s], d[1].z1a, d[1].z2a, n); steps = total; break;
-                        default: run_planar_f32(st32, d[1].y_planar[s], d[1].z1a, d[1].z2a, n); steps = total; break;
-                        }
+                        run_layout_f32(L, st32, d[1].y_planar[s], d[1].y_inter[s], d[1].z1a, d[1].z2a, n);
                         t1 = now_ns();
                         sink += ((float *)d[1].z2a)[n - 1];
                     }
@@ -458,7 +481,7 @@ static int loop(int argc, char **argv)
     const char *path;
     size_t n, got, k;
     int reps, r;
-    double *y, *z1, *z2, *t, sum = 0.0;
+    double *y, *z1, *z2, *t, *tf, sum = 0.0, sum_fresh = 0.0;
     hd_diff_f64 st;
     FILE *fp;
     if (argc != 12) {
@@ -487,6 +510,7 @@ static int loop(int argc, char **argv)
     z1 = xmalloc(sizeof(double) * n);
     z2 = xmalloc(sizeof(double) * n);
     t = xmalloc(sizeof(double) * (size_t)reps);
+    tf = xmalloc(sizeof(double) * (size_t)reps);
     fp = fopen(path, "rb");
     if (!fp) {
         fprintf(stderr, "bench_core: cannot open '%s'\n", path);
@@ -502,7 +526,21 @@ static int loop(int argc, char **argv)
     memset(z2, 0, sizeof(double) * n);
     make_state_f64(&st, &cfg);
     for (r = 0; r < reps; ++r) {
-        const double t0 = now_ns();
+        /* fresh outputs: the allocation and the first touch of their pages
+         * are timed, as the Python call must allocate its outputs (one block
+         * of 2 n values, like its (2, 1, n) array, allocated like numpy) */
+        double t0 = now_ns();
+        double *fresh = fresh_alloc(sizeof(double) * 2 * n);
+        if (!fresh) {
+            fprintf(stderr, "bench_core: out of memory (%zu samples)\n", n);
+            return 2;
+        }
+        run_process_f64(&st, y, fresh, fresh + n, n);
+        tf[r] = (now_ns() - t0) / (double)n;
+        sum_fresh += fresh[2 * n - 1];
+        free(fresh);
+        /* reused outputs, touched before */
+        t0 = now_ns();
         run_process_f64(&st, y, z1, z2, n);
         t[r] = (now_ns() - t0) / (double)n;
     }
@@ -511,6 +549,9 @@ static int loop(int argc, char **argv)
     printf("{\"mode\": \"loop\", \"method\": \"%s\", \"n\": %zu, \"reps\": %d, \"flags\": \"%s\", "
            "\"ns_per_sample\": ", cfg.name, n, reps, BENCH_C_FLAGS);
     print_times(t, reps);
+    printf(", \"ns_per_sample_fresh\": ");
+    print_times(tf, reps);
+    printf(", \"sum_fresh\": %.17g", sum_fresh);
     /* probes: the velocity at N_PROBES evenly spaced samples, printed with
      * 17 digits so that the caller can compare them bitwise */
     printf(", \"sum_velocity\": %.17g, \"probe_index\": [", sum);
@@ -520,7 +561,7 @@ static int loop(int argc, char **argv)
     for (k = 0; k < N_PROBES; ++k)
         printf("%s%.17g", k ? ", " : "", z2[k * (n - 1) / (N_PROBES - 1)]);
     printf("]}\n");
-    free(y); free(z1); free(z2); free(t);
+    free(y); free(z1); free(z2); free(t); free(tf);
     return 0;
 }
 

@@ -54,9 +54,9 @@ static void BN(run_step)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
 }
 
 /* NCH channels interleaved (y[k*NCH + c]), NCH independent states stepped
- * side by side inside the time loop: the core has no multi-channel kernel,
- * so this is what a user with interleaved data does. */
-static void BN(run_interleaved)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
+ * side by side inside the time loop with one step call each: what a user
+ * without the multi-channel kernel would write. */
+static void BN(run_steps_interleaved)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
 {
     size_t k;
     int c;
@@ -69,6 +69,26 @@ static void BN(run_interleaved)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n
     }
 }
 
+/* NCH channels interleaved, one process_multi call (channel stride 1, time
+ * stride NCH). */
+static void BN(run_multi_interleaved)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
+{
+    int c;
+    for (c = 0; c < NCH; ++c)
+        HFN(reset)(&st[c]);
+    (void)HFN(process_multi)(st, NCH, y, 1, NCH, z1, z2, 1, NCH, n);
+}
+
+/* NCH channels planar (y[c*n + k]), one process_multi call (channel stride
+ * n, time stride 1). */
+static void BN(run_multi_planar)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
+{
+    int c;
+    for (c = 0; c < NCH; ++c)
+        HFN(reset)(&st[c]);
+    (void)HFN(process_multi)(st, NCH, y, (ptrdiff_t)n, 1, z1, z2, (ptrdiff_t)n, 1, n);
+}
+
 /* NCH channels stored one after the other (y[c*n + k]): one process call per
  * channel. */
 static void BN(run_planar)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
@@ -78,6 +98,22 @@ static void BN(run_planar)(HDIFF *st, const BT *y, BT *z1, BT *z2, size_t n)
         HFN(reset)(&st[c]);
         (void)HFN(process)(&st[c], y + (size_t)c * n, z1 + (size_t)c * n,
                            z2 + (size_t)c * n, n);
+    }
+}
+
+/* Runs layout L (see bench_core.c) over planar input yp or interleaved
+ * input yi into z1, z2 (laid out like the input). */
+static void BN(run_layout)(int L, HDIFF *st, const BT *yp, const BT *yi, BT *z1, BT *z2,
+                           size_t n)
+{
+    switch ((layout)L) {
+    case L_PROCESS_1CH: BN(run_process)(&st[0], yp, z1, z2, n); break;
+    case L_STEP_1CH: BN(run_step)(&st[0], yp, z1, z2, n); break;
+    case L_INTERLEAVED: BN(run_multi_interleaved)(st, yi, z1, z2, n); break;
+    case L_PLANAR: BN(run_multi_planar)(st, yp, z1, z2, n); break;
+    case L_STEPS_INTERLEAVED: BN(run_steps_interleaved)(st, yi, z1, z2, n); break;
+    case L_PROCESS_PLANAR:
+    default: BN(run_planar)(st, yp, z1, z2, n); break;
     }
 }
 

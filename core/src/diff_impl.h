@@ -113,17 +113,18 @@ hd_status HD_FN(diff, set_state)(HD_TYPE(diff) *state, HD_T z1, HD_T z2, HD_T ep
 /* One accepted step of the method, with the saturation flag. `method` is a
  * compile-time constant in the block loops (the switch folds away there). */
 HD_ALWAYS_INLINE void HD_L(hd_kernel)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
-                                      HD_T h, int sat, HD_L(hd_next) *o)
+                                      HD_T h, int sat, const HD_L(hd_pre) *pre,
+                                      HD_L(hd_next) *o)
 {
     switch (method) {
-    case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, o); break;
+    case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, pre, o); break;
     case HD_METHOD_IMPLICIT: HD_L(hd_k_implicit)(s, y, h, sat, o); break;
     case HD_METHOD_SIDES: HD_L(hd_k_sides)(s, y, h, sat, o); break;
     case HD_METHOD_SIDL: HD_L(hd_k_sidl)(s, y, h, sat, o); break;
     case HD_METHOD_SIDP:
     case HD_METHOD_SIDMP:
     case HD_METHOD_SIHD1:
-    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, o); break;
+    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, pre, o); break;
     case HD_METHOD_BD:
     default: HD_L(hd_k_bd)(s, y, h, sat, o); break;
     }
@@ -188,9 +189,9 @@ HD_NOINLINE hd_status HD_L(hd_step_full)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int
     } else {
         h = s->gap == 0 ? h_k : h_k + s->gap;
     }
-    HD_L(hd_kernel)(method, s, y, h, 0, &n);
+    HD_L(hd_kernel)(method, s, y, h, 0, 0, &n);
     if (!(isfinite(n.z1) && isfinite(n.z2) && isfinite(n.eps))) {
-        HD_L(hd_kernel)(method, s, y, HD_L(hd_clamp)(h), 1, &n);
+        HD_L(hd_kernel)(method, s, y, HD_L(hd_clamp)(h), 1, 0, &n);
         s->diag.saturated++;
     }
     HD_L(hd_commit)(s, &n, z1_out, z2_out);
@@ -199,17 +200,31 @@ HD_NOINLINE hd_status HD_L(hd_step_full)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int
 
 /* One sample: the hot path (a started state with no pending gap, a finite
  * sample and period, a finite result: the plain recursion, one compare per
- * value) or else the full rule. */
+ * value) or else the full rule. pre: NULL or what the step would compute
+ * first (hd_pre; E2D and the projectors). */
 HD_ALWAYS_INLINE hd_status HD_L(hd_step)(HD_TYPE(diff) *s, hd_method method, HD_T y,
-                                         HD_T h_k, int dt, HD_T *z1_out, HD_T *z2_out)
+                                         HD_T h_k, int dt, const HD_L(hd_pre) *pre, HD_T *z1_out,
+                                         HD_T *z2_out)
 {
     if (s->started & (s->gap == 0) & (HD_FABS(y) <= HD_TMAX) &
         (!dt || HD_L(hd_positive)(h_k))) {
+        /* Only SIDL changes eps: for the other methods n.eps is the started
+         * state's eps, finite (set_state, the start and SIDL steps keep it
+         * so), and gap is already 0; neither is checked nor written again. */
+        const int has_eps = method == HD_METHOD_SIDL;
         HD_L(hd_next) n;
-        HD_L(hd_kernel)(method, s, y, h_k, 0, &n);
+        HD_L(hd_kernel)(method, s, y, h_k, 0, pre, &n);
         if ((HD_FABS(n.z1) <= HD_TMAX) & (HD_FABS(n.z2) <= HD_TMAX) &
-            (HD_FABS(n.eps) <= HD_TMAX)) {
-            HD_L(hd_commit)(s, &n, z1_out, z2_out);
+            (!has_eps || HD_FABS(n.eps) <= HD_TMAX)) {
+            s->z1 = n.z1;
+            s->z2 = n.z2;
+            if (has_eps)
+                s->eps = n.eps;
+            s->diag.steps++;
+            s->diag.inside_sd += (uint64_t)(n.in1 != 0);
+            s->diag.inside_sd2 += (uint64_t)(n.in1 && n.in2);
+            *z1_out = n.z1;
+            *z2_out = n.z2;
             return HD_OK;
         }
     }
@@ -261,6 +276,11 @@ static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys
     return last;
 }
 
+/* Channels whose powers are computed in a row (hd_run). */
+#ifndef HD_GROUP
+#define HD_GROUP 8
+#endif
+
 /* The block loop over channels side by side: time outer, channel inner, so
  * that the independent recursions of the channels overlap. Sample k of
  * channel c is y[c*ycs + k*yts]; its outputs z1[c*ocs + k*ots] (same for
@@ -271,21 +291,53 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
                                         const HD_T *hk, HD_T *z1, HD_T *z2, ptrdiff_t ocs,
                                         ptrdiff_t ots, size_t n)
 {
-    hd_status last = HD_OK;
-    size_t k, c;
-    for (k = 0; k < n; ++k) {
-        const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
-        for (c = 0; c < nc; ++c) {
-            HD_T v1, v2;
-            HD_TYPE(diff) *s = &st[c];
-            hd_status r = HD_L(hd_step)(s, method, y[yk + (ptrdiff_t)c * ycs],
-                                        dt ? hk[k] : s->p.h, dt, &v1, &v2);
-            if (r != HD_OK)
-                last = r;
-            if (z1)
-                z1[ok + (ptrdiff_t)c * ocs] = v1;
-            if (z2)
-                z2[ok + (ptrdiff_t)c * ocs] = v2;
+    /* E2D and the projectors need one power of e = y - z1 per step: with
+     * several channels, the powers of a group of channels are computed first,
+     * in a row, so that they overlap in the processor (a power is a long
+     * dependent computation; the rest of a step would otherwise fill the
+     * window between two of them); the projectors' gain ratio is computed
+     * once per group. Each step then takes them (the values it would compute
+     * itself). The groups are independent, so each runs its whole time loop
+     * in turn. */
+    const int prepow = nc > 1 && (method == HD_METHOD_E2D || method == HD_METHOD_SIDP ||
+                                  method == HD_METHOD_SIDMP || method == HD_METHOD_SIHD1 ||
+                                  method == HD_METHOD_SIHD2);
+    hd_status last = HD_OK; /* last rejection in time, then channel, order */
+    size_t last_k = 0, k, c, g;
+    for (g = 0; g < nc; g += HD_GROUP) {
+        const size_t ge = nc - g < HD_GROUP ? nc : g + HD_GROUP;
+        hd_status gl = HD_OK; /* last rejection of this group, at sample glk */
+        size_t glk = 0;
+        HD_L(hd_pre) pre[HD_GROUP];
+        if (prepow)
+            for (c = g; c < ge; ++c)
+                pre[c - g].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[c]) : 0;
+        for (k = 0; k < n; ++k) {
+            const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
+            if (prepow)
+                for (c = g; c < ge; ++c)
+                    pre[c - g].ia = HD_L(hd_ipow)(y[yk + (ptrdiff_t)c * ycs] - st[c].z1,
+                                                  st[c].p.alpha);
+            for (c = g; c < ge; ++c) {
+                HD_T v1, v2;
+                HD_TYPE(diff) *s = &st[c];
+                hd_status r = HD_L(hd_step)(s, method, y[yk + (ptrdiff_t)c * ycs],
+                                            dt ? hk[k] : s->p.h, dt, prepow ? &pre[c - g] : 0,
+                                            &v1, &v2);
+                if (r != HD_OK) {
+                    gl = r;
+                    glk = k;
+                }
+                if (z1)
+                    z1[ok + (ptrdiff_t)c * ocs] = v1;
+                if (z2)
+                    z2[ok + (ptrdiff_t)c * ocs] = v2;
+            }
+        }
+        /* a later group has the later channels: it wins a tie on the sample */
+        if (gl != HD_OK && (last == HD_OK || glk >= last_k)) {
+            last = gl;
+            last_k = glk;
         }
     }
     return last;
@@ -377,7 +429,7 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_step_api)(HD_TYPE(diff) *s, HD_T y, HD_T h_k,
                                              HD_T *z1_out, HD_T *z2_out)
 {
     HD_T v1, v2;
-    hd_status st = HD_L(hd_step)(s, s->p.method, y, h_k, dt, &v1, &v2);
+    hd_status st = HD_L(hd_step)(s, s->p.method, y, h_k, dt, 0, &v1, &v2);
     if (z1_out)
         *z1_out = v1;
     if (z2_out)

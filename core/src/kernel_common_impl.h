@@ -43,27 +43,49 @@ static inline HD_T HD_L(hd_sign)(HD_T x)
  * and xb are finite: |x| >= the smallest subnormal and alpha - 1 >= -1/2 give
  * ia < 2^538.
  */
-static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *ia, HD_T *xa, HD_T *xb)
+/* What the multi-channel loop computes for a step beforehand (hd_run): the
+ * power ia = hd_ipow(e, alpha) and, for the projectors, the gain ratio g21 =
+ * (1-theta) k2 / k1, each exactly as the kernel would compute it. */
+typedef struct HD_L(hd_pre) {
+    HD_T ia, g21;
+} HD_L(hd_pre);
+
+/* (1-theta) k2 / k1 of a projector state (not saturated: the fast path). */
+static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
+{
+    return (s->k2 * (HD_C(1.0) - s->p.theta)) / s->k1;
+}
+
+/* ia = |x|^(alpha-1) alone (the one pow-class call of hd_powers); the
+ * multi-channel loop computes it for a group of channels in a row, so that
+ * their powers overlap, and hands it to the step (hd_powers with pre). */
+static inline HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
 {
     HD_T ax = HD_FABS(x);
+    if (alpha == HD_C(1.0))
+        return HD_C(1.0);
+    if (x == 0)
+        return (HD_T)HUGE_VAL;
+    if (alpha == HD_C(0.5))
+        return HD_C(1.0) / HD_SQRT(ax);
+    return HD_POW(ax, alpha - HD_C(1.0));
+}
+
+/* pre: NULL, or hd_ipow(x, alpha) computed beforehand (same value). */
+static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, const HD_T *pre, HD_T *ia, HD_T *xa,
+                                   HD_T *xb)
+{
+    *ia = pre ? *pre : HD_L(hd_ipow)(x, alpha);
     if (alpha == HD_C(1.0)) {
-        *ia = HD_C(1.0);
         *xa = x;
         *xb = x;
-        return;
-    }
-    if (x == 0) {
-        *ia = (HD_T)HUGE_VAL;
+    } else if (x == 0) {
         *xa = 0;
         *xb = 0;
-        return;
-    }
-    if (alpha == HD_C(0.5)) {
-        *ia = HD_C(1.0) / HD_SQRT(ax);
+    } else if (alpha == HD_C(0.5)) {
         *xa = x * *ia;
         *xb = HD_L(hd_sign)(x);
     } else {
-        *ia = HD_POW(ax, alpha - HD_C(1.0));
         *xa = x * *ia;
         *xb = *xa * *ia;
     }

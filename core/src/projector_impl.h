@@ -18,16 +18,18 @@
  * the recursion's critical path when the taken side does not need it
  * (inside SD: dz1 = (1-theta) e), and branch-free bit selects measured
  * slower on the seeds' data (the sides are predictable there).
- * method: one of the four (a constant in the block loops).
+ * method: one of the four (a constant in the block loops); pre: NULL or
+ * the power and gain ratio computed beforehand (hd_pre).
  */
 static inline void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
-                                        HD_T h, int sat, HD_L(hd_next) *o)
+                                        HD_T h, int sat, const HD_L(hd_pre) *pre,
+                                        HD_L(hd_next) *o)
 {
     const HD_T om = HD_C(1.0) - s->p.theta; /* 1 - theta, in (0, 1] */
     HD_T e = HD_SAT(y - s->z1), ia, ea, eb, dz1, dz2, dz2_sd2, g21;
     HD_T hk1 = HD_SAT(h * s->k1), hk2 = HD_SAT(h * s->k2), l2 = HD_SAT(hk2 * h);
     int in1, in2;
-    HD_L(hd_powers)(e, s->p.alpha, &ia, &ea, &eb);
+    HD_L(hd_powers)(e, s->p.alpha, pre ? &pre->ia : 0, &ia, &ea, &eb);
     in1 = om < HD_SAT(hk1 * ia);
     in2 = om < HD_SAT(HD_SAT(l2 * ia) * ia);
     /* h k1 |e|^a N_1 */
@@ -37,7 +39,7 @@ static inline void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s
         dz2_sd2 = HD_SAT(om * e / h);
         dz2 = !in1 ? 0 : (in2 ? dz2_sd2 : HD_SAT(hk2 * eb));
     } else {
-        g21 = HD_SAT(HD_SAT(s->k2 * om) / s->k1);
+        g21 = sat ? HD_SAT(HD_SAT(s->k2 * om) / s->k1) : pre ? pre->g21 : HD_L(hd_g21)(s);
         dz2 = in1 ? HD_SAT(g21 * ea) : HD_SAT(hk2 * eb);
         if (method == HD_METHOD_SIHD1 && !in1)
             dz2 = 0;

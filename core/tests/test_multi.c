@@ -9,7 +9,8 @@
 
 #include "hd_test.h"
 
-#define NC 5
+/* more channels than one group of the kernel (HD_GROUP = 8) */
+#define NC 11
 #define N 240
 
 #define MT double

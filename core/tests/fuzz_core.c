@@ -5,7 +5,10 @@
  * bits), random periods (valid, zero, negative, NaN, inf, huge, tiny), both
  * flavours, single differentiators and cascades. Asserts after every call:
  * the state stays finite, rejected calls leave the estimate untouched and
- * output the prediction, the counters add up.
+ * output the prediction, the counters add up. A second body runs a few
+ * channels (one method, random gains) through process_multi(_dt), interleaved,
+ * and requires bitwise the outputs, states, counters and status of one step
+ * call per sample and channel.
  *
  *   clang -fsanitize=fuzzer,address,undefined (core/run-tests.sh builds it)
  */
@@ -209,6 +212,58 @@ static double fit(double v, double top)
 FUZZ_FLAVOUR(double, f64, DBL_MAX, DBL_MIN)
 FUZZ_FLAVOUR(float, f32, FLT_MAX, FLT_MIN)
 
+#define SAME(a, b) (memcmp(&(a), &(b), sizeof(a)) == 0)
+/* process_multi(_dt) against per-sample steps, for one flavour. */
+#define FUZZ_MULTI(T, S, TMAX, TMIN)                                                            \
+    static void fuzz_multi_##S(rd *r)                                                           \
+    {                                                                                           \
+        enum { NCM = 3, NM = 96 };                                                              \
+        T y[NCM * NM], hk[NM], z1[NCM * NM], z2[NCM * NM];                                      \
+        hd_diff_##S a[NCM], b[NCM];                                                             \
+        hd_params_##S p;                                                                        \
+        hd_status st, want = HD_OK;                                                             \
+        const double h = fit(positive(r, TMAX, TMIN), TMAX);                                    \
+        const int dt = u8(r) & 1;                                                               \
+        size_t c, i;                                                                            \
+        p.method = (hd_method)(u8(r) % HD_METHOD_COUNT);                                        \
+        p.h = (T)h;                                                                             \
+        for (c = 0; c < NCM; ++c) {                                                             \
+            p.lambda1 = (T)fit(positive(r, TMAX, TMIN), TMAX);                                  \
+            p.lambda2 = (T)fit(positive(r, TMAX, TMIN), TMAX);                                  \
+            p.mu = (T)fit(positive(r, TMAX, TMIN), TMAX);                                       \
+            p.alpha = (T)alpha_of(r);                                                           \
+            p.theta = (T)theta_of(r);                                                           \
+            if (p.alpha < (T)0.5) p.alpha = (T)0.5;                                             \
+            if (p.theta >= (T)1) p.theta = 0;                                                   \
+            REQUIRE(hd_diff_##S##_init(&a[c], &p) == HD_OK);                                    \
+            REQUIRE(hd_diff_##S##_init(&b[c], &p) == HD_OK);                                    \
+        }                                                                                       \
+        for (i = 0; i < NM; ++i) {                                                              \
+            hk[i] = (T)fit(period(r, h, TMAX), TMAX);                                           \
+            for (c = 0; c < NCM; ++c)                                                           \
+                y[i * NCM + c] = (T)fit(sample(r, TMAX), TMAX);                                 \
+        }                                                                                       \
+        st = dt ? hd_diff_##S##_process_multi_dt(a, NCM, y, 1, NCM, hk, z1, z2, 1, NCM, NM)    \
+                : hd_diff_##S##_process_multi(a, NCM, y, 1, NCM, z1, z2, 1, NCM, NM);          \
+        for (i = 0; i < NM; ++i)                                                                \
+            for (c = 0; c < NCM; ++c) {                                                         \
+                T v1, v2;                                                                       \
+                hd_status s2 = dt ? hd_diff_##S##_step_dt(&b[c], y[i * NCM + c], hk[i], &v1, &v2) \
+                                  : hd_diff_##S##_step(&b[c], y[i * NCM + c], &v1, &v2);        \
+                if (s2 != HD_OK)                                                                \
+                    want = s2;                                                                  \
+                REQUIRE(SAME(v1, z1[i * NCM + c]) && SAME(v2, z2[i * NCM + c]));               \
+            }                                                                                   \
+        REQUIRE(st == want);                                                                    \
+        for (c = 0; c < NCM; ++c)                                                               \
+            REQUIRE(SAME(a[c].z1, b[c].z1) && SAME(a[c].z2, b[c].z2) &&                         \
+                    SAME(a[c].eps, b[c].eps) && SAME(a[c].gap, b[c].gap) &&                     \
+                    a[c].started == b[c].started && SAME(a[c].diag, b[c].diag));                \
+    }
+
+FUZZ_MULTI(double, f64, DBL_MAX, DBL_MIN)
+FUZZ_MULTI(float, f32, FLT_MAX, FLT_MIN)
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -216,9 +271,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rd r;
     r.p = data;
     r.n = size;
-    if (u8(&r) & 1)
-        fuzz_f32(&r);
-    else
-        fuzz_f64(&r);
+    switch (u8(&r) % 4) {
+    case 0: fuzz_f64(&r); break;
+    case 1: fuzz_f32(&r); break;
+    case 2: fuzz_multi_f64(&r); break;
+    default: fuzz_multi_f32(&r); break;
+    }
     return 0;
 }

@@ -65,6 +65,11 @@ __all__ = [
 
 _STATUS = dict(_core.STATUS)
 
+# dtype kinds accepted as real numbers: those of np.floating and np.integer
+# (float, signed, unsigned; timedelta64 'm' subclasses np.signedinteger), not
+# bool, complex, object, strings or datetime64
+_REAL_KINDS = frozenset("fium")
+
 #: Method names accepted by ``method=`` (the C core's ``hd_method_name``).
 METHODS: tuple[str, ...] = tuple(_core.method_name(i) for i in range(_core.METHOD_COUNT))
 _METHOD_ID = {name: i for i, name in enumerate(METHODS)}
@@ -253,6 +258,80 @@ def _stages_from_dicts(stages: Any, h: float, caller: str) -> tuple[StageParams,
     return tuple(out)
 
 
+# Validated setups of recent calls, keyed by the raw arguments: a call that
+# repeats a parameter set (chunked processing, a streaming-like loop of batch
+# calls, a tuning loop) skips the validation and the C checks. Only plain
+# floats, ints (not bools), strings and None are keys: they have value
+# equality consistent with ``_real`` (1 == 1.0 gives the same float); a
+# negative-zero float is never a key (it equals 0.0 but prints as -0.0). Only
+# successful validations are stored, so errors are unchanged. Bounded: cleared
+# when full (a tuning loop with ever new values must not grow it forever).
+_SETUP_CACHE: dict = {}
+_SETUP_CACHE_MAX = 512
+_KEY_TYPES = frozenset((float, int, str, type(None)))
+
+
+def _keyable(values: tuple) -> bool:
+    for v in values:
+        if type(v) not in _KEY_TYPES or (v == 0 and type(v) is float
+                                         and math.copysign(1.0, v) < 0):
+            return False
+    return True
+
+
+def _cache_put(key: tuple, value: tuple) -> tuple:
+    if len(_SETUP_CACHE) >= _SETUP_CACHE_MAX:
+        _SETUP_CACHE.clear()
+    _SETUP_CACHE[key] = value
+    return value
+
+
+def _diff_setup(method: Any, lambda1: Any, lambda2: Any, alpha: Any, mu: Any, theta: Any,
+                h: Any) -> tuple[float, tuple[StageParams, ...], tuple]:
+    """h and one stage validated -> (h, stages, arguments of new_diff_bank but channels)."""
+    key = (_KIND_DIFF, method, lambda1, lambda2, alpha, mu, theta, h)
+    if _keyable(key):
+        hit = _SETUP_CACHE.get(key)
+        if hit is not None:
+            return hit
+    else:
+        key = None
+    hv = _check_h(h)
+    stage = _make_stage(method, lambda1, lambda2, alpha, mu, theta, hv)
+    value = (hv, (stage,), _with_h(stage._c_args(), hv))
+    return value if key is None else _cache_put(key, value)
+
+
+def _cascade_key(stages: Any, h: Any) -> tuple | None:
+    if type(stages) not in (list, tuple) or type(h) not in _KEY_TYPES:
+        return None
+    parts = [_KIND_CASCADE, h]
+    for st in stages:
+        if type(st) is not dict:
+            return None
+        items = tuple(st.items())
+        for k, v in items:
+            if type(k) is not str or type(v) not in _KEY_TYPES or (
+                    v == 0 and type(v) is float and math.copysign(1.0, v) < 0):
+                return None
+        parts.append(items)
+    return tuple(parts)
+
+
+def _cascade_setup(stages: Any, h: Any, caller: str) -> tuple[float, tuple[StageParams, ...],
+                                                              tuple]:
+    """h and the stages validated -> (h, stages, arguments of new_cascade_bank but channels)."""
+    key = _cascade_key(stages, h)
+    if key is not None:
+        hit = _SETUP_CACHE.get(key)
+        if hit is not None:
+            return hit
+    hv = _check_h(h)
+    out = _stages_from_dicts(stages, hv, caller)
+    value = (hv, out, ([s._c_args() for s in out], hv))
+    return value if key is None else _cache_put(key, value)
+
+
 # --------------------------------------------------------------------------
 # state
 
@@ -346,6 +425,9 @@ class State:
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
 
+    def __getstate__(self) -> dict:  # pickling: the fields (not the private packed copy)
+        return {k: v for k, v in self.__dict__.items() if k != "_packed"}
+
     def __setstate__(self, d: dict) -> None:  # unpickling: arrays read-only again
         for name, val in d.items():
             if isinstance(val, np.ndarray):
@@ -391,16 +473,6 @@ class State:
     def diagnostics(self) -> "Diagnostics":
         """The counters of this state as :class:`Diagnostics`."""
         return Diagnostics._from_state(self)
-
-    @classmethod
-    def _trusted(cls, **fields: Any) -> "State":
-        # from the binding: fields already validated, typed and shaped
-        self = object.__new__(cls)
-        for name, val in fields.items():
-            if isinstance(val, np.ndarray):
-                val.flags.writeable = False
-            object.__setattr__(self, name, val)
-        return self
 
 
 @dataclass(frozen=True)
@@ -481,38 +553,65 @@ def _to_flat(arr: np.ndarray, kind: str, channels: int, n_stages: int, dtype) ->
     return np.ascontiguousarray(a.reshape(n_stages, channels).T).reshape(-1)
 
 
-def _from_flat(flat: np.ndarray, kind: str, chan: tuple[int, ...], n_stages: int) -> np.ndarray:
-    if kind == _KIND_DIFF:
-        return flat.reshape(chan)
-    return flat.reshape(math.prod(chan), n_stages).T.reshape((n_stages,) + chan)
+def _packed(st: State) -> tuple[np.ndarray, np.ndarray]:
+    """The state in the binding's layout (reals (4, C*K), counts (6, C*K)), read-only.
+
+    Kept on the State (it is immutable): a state from ``_dump`` carries the
+    arrays the bank filled, so passing it back as ``state=`` costs no repacking.
+    """
+    packed = st.__dict__.get("_packed")
+    if packed is None:
+        C = math.prod(st.channel_shape)
+        K = len(st.stages)
+        reals = np.empty((4, C * K), dtype=np.float64)
+        counts = np.empty((6, C * K), dtype=np.uint64)
+        for j, name in enumerate(_FLOAT_FIELDS):
+            reals[j] = _to_flat(getattr(st, name), st.kind, C, K, np.float64)
+        for j, name in enumerate(_INT_FIELDS):
+            counts[j] = _to_flat(getattr(st, name), st.kind, C, K, np.uint64)
+        reals.flags.writeable = False
+        counts.flags.writeable = False
+        packed = (reals, counts)
+        st.__dict__["_packed"] = packed
+    return packed
 
 
 def _load(bank, st: State) -> None:
-    C, K = bank.channels, bank.stages
-    reals = np.empty((4, C * K), dtype=np.float64)
-    counts = np.empty((6, C * K), dtype=np.uint64)
-    for j, name in enumerate(_FLOAT_FIELDS):
-        reals[j] = _to_flat(getattr(st, name), st.kind, C, K, np.float64)
-    for j, name in enumerate(_INT_FIELDS):
-        counts[j] = _to_flat(getattr(st, name), st.kind, C, K, np.uint64)
-    msg = bank.load(reals, counts)
+    msg = bank.load(*_packed(st))
     if msg:
         raise ValueError(f"state: {msg}")
 
 
 def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
           chan: tuple[int, ...], t_last: float) -> State:
-    m = bank.channels * bank.stages
+    K = bank.stages
+    m = bank.channels * K
     reals = np.empty((4, m), dtype=np.float64)
     counts = np.empty((6, m), dtype=np.uint64)
     bank.dump(reals, counts)
-    K = bank.stages
-    fields = {n: _from_flat(reals[j], kind, chan, K).copy() for j, n in enumerate(_FLOAT_FIELDS)}
-    fields.update({n: _from_flat(counts[j], kind, chan, K).copy()
-                   for j, n in enumerate(_INT_FIELDS)})
-    fields["started"] = fields["started"].astype(np.bool_)
-    return State._trusted(kind=kind, stages=stages, h=float(h), channel_shape=chan,
-                          t_last=float(t_last), **fields)
+    reals.flags.writeable = False
+    counts.flags.writeable = False
+    # the fields are read-only views of the dumped arrays when the layouts
+    # agree (a differentiator, or one channel or one stage), copies else
+    if kind == _KIND_DIFF:
+        r = reals.reshape((4,) + chan)
+        q = counts.reshape((6,) + chan)
+    else:
+        C = m // K
+        r = reals.reshape(4, C, K).transpose(0, 2, 1).reshape((4, K) + chan)
+        q = counts.reshape(6, C, K).transpose(0, 2, 1).reshape((6, K) + chan)
+        r.flags.writeable = False
+        q.flags.writeable = False
+    # r[j, ...]: an array (0-d for one channel), not a numpy scalar
+    started = q[0, ...].astype(np.bool_)
+    started.flags.writeable = False
+    self = object.__new__(State)  # trusted: validated, typed and shaped by the binding
+    self.__dict__.update(kind=kind, stages=stages, h=float(h), channel_shape=chan,
+                         z1=r[0, ...], z2=r[1, ...], eps=r[2, ...], gap=r[3, ...],
+                         started=started, steps=q[1, ...], inside_sd=q[2, ...],
+                         inside_sd2=q[3, ...], rejected=q[4, ...], saturated=q[5, ...],
+                         t_last=float(t_last), _packed=(reals, counts))
+    return self
 
 
 def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
@@ -524,7 +623,7 @@ def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
                         f"got {type(state).__name__}")
     if state.kind != kind:
         raise ValueError(f"state is a {state.kind} state, this call needs a {kind} state")
-    if state.stages != stages:
+    if state.stages is not stages and state.stages != stages:
         raise ValueError(f"state was made with {_describe(state.stages)}, "
                          f"this call uses {_describe(stages)}")
     if state.channel_shape != chan:
@@ -576,21 +675,22 @@ class DiffResult:
 def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int]:
     """y -> (C-contiguous float64 (channels, n), normalized axis, channel shape, n)."""
     arr = np.asarray(y)
-    if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating)
-                                     or np.issubdtype(arr.dtype, np.integer)):
+    if arr.dtype.kind not in _REAL_KINDS:
         raise TypeError(f"y must hold real numbers (float or integer dtype), got dtype "
                         f"{arr.dtype} (shape {arr.shape})")
     if arr.ndim == 0:
         raise ValueError("y must have at least one dimension (samples along axis), "
                          "got a scalar; use a streaming object for one sample")
-    if isinstance(axis, (bool, np.bool_)) or not isinstance(axis, (numbers.Integral,)):
+    if type(axis) is not int and (isinstance(axis, (bool, np.bool_))
+                                  or not isinstance(axis, numbers.Integral)):
         raise TypeError(f"axis must be an integer, got {axis!r}")
     ax = normalize_axis_index(int(axis), arr.ndim)
     moved = arr if ax == arr.ndim - 1 else np.moveaxis(arr, ax, -1)
     chan = moved.shape[:-1]
     n = moved.shape[-1]
-    channels = math.prod(chan)
-    y2 = np.ascontiguousarray(moved.reshape(channels, n), dtype=np.float64)
+    y2 = moved.reshape(math.prod(chan), n)  # a view when it can be (1-D: always)
+    if y2.dtype != np.float64 or not y2.flags.c_contiguous:
+        y2 = np.ascontiguousarray(y2, dtype=np.float64)
     return y2, ax, chan, n
 
 
@@ -644,7 +744,7 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
     return dt, h_state, h_c, t_last
 
 
-def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
+def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
          caller: str) -> DiffResult:
     if h is None and t is None:
         raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
@@ -652,32 +752,37 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, make_stages,
         raise TypeError(f"{caller}() takes either h or t, not both")
     y2, ax, chan, n = _as_signal(y, axis)
     if t is None:
-        hv = _check_h(h)
-        stages = make_stages(hv)
+        # setup(h): (h checked, stages, bank arguments); cached per parameter set
+        hv, stages, bank_args = setup(h)
         st = _check_state(state, kind, stages, chan)
         dt = None
         t_last = (st.t_last if n == 0 else math.nan) if st is not None else math.nan
     else:
         st0 = state if isinstance(state, State) else None
         dt, h_state, hv, t_last = _periods(t, n, st0)
-        stages = make_stages(hv)
+        hv, stages, bank_args = setup(hv)
         st = _check_state(state, kind, stages, chan)
-    bank = _new_bank(kind, stages, hv, y2.shape[0])
+    C = y2.shape[0]
+    bank = (_core.new_diff_bank if kind == _KIND_DIFF else _core.new_cascade_bank)(
+        *bank_args, C)
     if st is not None:
         _load(bank, st)
-    out = np.empty((bank.outputs, y2.shape[0], n), dtype=np.float64)
+    out = np.empty((bank.outputs, C, n), dtype=np.float64)
     if dt is None:
         bank.process(y2, out)
     else:
         bank.process_dt(y2, dt, out)
     new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last)
-    last = ax == len(chan)
-    derivs = tuple(out[j].reshape(chan + (n,)) if last
-                   else np.moveaxis(out[j].reshape(chan + (n,)), -1, ax)
-                   for j in range(out.shape[0]))
-    return DiffResult(position=derivs[0], velocity=derivs[1],
-                      acceleration=derivs[2] if len(derivs) > 2 else None,
-                      derivatives=derivs, state=new_state)
+    # (outputs, channels, n) -> one array per output shaped like y (views of out)
+    out = out.reshape((out.shape[0],) + chan + (n,))
+    if ax != len(chan):
+        out = np.moveaxis(out, -1, ax + 1)
+    derivs = tuple(out)
+    res = object.__new__(DiffResult)  # frozen dataclass: fields set once, here
+    res.__dict__.update(position=derivs[0], velocity=derivs[1],
+                        acceleration=derivs[2] if len(derivs) > 2 else None,
+                        derivatives=derivs, state=new_state)
+    return res
 
 
 def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
@@ -784,10 +889,10 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
     True
     """
 
-    def make(hv: float) -> tuple[StageParams, ...]:
-        return (_make_stage(method, lambda1, lambda2, alpha, mu, theta, hv),)
+    def setup(hv: Any) -> tuple:
+        return _diff_setup(method, lambda1, lambda2, alpha, mu, theta, hv)
 
-    return _run(y, h, t, axis, state, _KIND_DIFF, make, "differentiate")
+    return _run(y, h, t, axis, state, _KIND_DIFF, setup, "differentiate")
 
 
 def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
@@ -836,14 +941,17 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
     3
     """
 
-    def make(hv: float) -> tuple[StageParams, ...]:
-        return _stages_from_dicts(stages, hv, "cascade")
+    def setup(hv: Any) -> tuple:
+        return _cascade_setup(stages, hv, "cascade")
 
-    return _run(y, h, t, axis, state, _KIND_CASCADE, make, "cascade")
+    return _run(y, h, t, axis, state, _KIND_CASCADE, setup, "cascade")
 
 
 # --------------------------------------------------------------------------
 # streaming
+
+
+_tuple_new = tuple.__new__
 
 
 class Estimate(NamedTuple):
@@ -896,6 +1004,7 @@ class _Streaming:
         self._bank = _new_bank(self._kind, stages, hv, self._C)
         self._t_last = math.nan
         self._out = np.empty((self._bank.outputs, self._C), dtype=np.float64)
+        self._out_shape = (self._bank.outputs,) + self._chan
         if state is not None:
             self.state = state
 
@@ -957,14 +1066,16 @@ class _Streaming:
         Estimate or CascadeEstimate
             Floats for a scalar object, arrays shaped like ``channels`` else.
         """
+        if dt is None and type(y) is float and self._scalar:  # fast path
+            self._t_last = math.nan
+            return self._pack1(self._bank.step1(y))
         if dt is not None:
             dtv = _real("dt", dt)
             if not (math.isfinite(dtv) and dtv > 0.0):
                 raise ValueError(f"dt must be in (0, inf), got {dt!r}")
         if self._scalar:
-            if type(y) is float:  # fast path
-                vals = self._bank.step1(y) if dt is None else self._bank.step1_dt(y, dtv)
-                return self._pack(vals)
+            if type(y) is float:
+                return self._pack(self._bank.step1_dt(y, dtv))
             if isinstance(y, (bool, np.bool_)) or not isinstance(y, (numbers.Real, np.ndarray)):
                 raise TypeError(f"y must be a real number for a scalar "
                                 f"{type(self).__name__}, got {y!r}")
@@ -975,22 +1086,28 @@ class _Streaming:
             vals = self._bank.step1(yv) if dt is None else self._bank.step1_dt(yv, dtv)
             return self._pack(vals)
         arr = np.asarray(y)
-        if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating)
-                                         or np.issubdtype(arr.dtype, np.integer)):
+        if arr.dtype.kind not in _REAL_KINDS:
             raise TypeError(f"y must hold real numbers, got dtype {arr.dtype}")
         if arr.shape != self._chan:
             raise ValueError(f"y must be shaped {self._chan} (channels), got {arr.shape}")
-        yv = np.ascontiguousarray(arr, dtype=np.float64).reshape(self._C)
+        yv = arr.reshape(self._C)
+        if yv.dtype != np.float64 or not yv.flags.c_contiguous:
+            yv = np.ascontiguousarray(yv, dtype=np.float64)
         out = self._out
         if dt is None:
             self._bank.step(yv, out)
         else:
             self._bank.step_dt(yv, dtv, out)
-        return self._pack(tuple(out[j].reshape(self._chan).copy() for j in range(out.shape[0])))
+        # one copy of every output, split into arrays shaped like the channels
+        return self._pack(tuple(out.reshape(self._out_shape).copy()))
 
     def _pack(self, vals: tuple):
         self._t_last = math.nan
-        return Estimate(vals[0], vals[1])
+        return self._pack1(vals)
+
+    def _pack1(self, vals: tuple):
+        # (position, velocity) from the binding: tuple.__new__ skips NamedTuple.__new__
+        return _tuple_new(Estimate, vals)
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self._stages[0].as_dict().items()
@@ -1194,8 +1311,7 @@ class Cascade(_Streaming):
         hv = _check_h(h)
         self._setup(hv, _stages_from_dicts(stages, hv, "Cascade"), channels, state)
 
-    def _pack(self, vals: tuple):
-        self._t_last = math.nan
+    def _pack1(self, vals: tuple):
         vals = tuple(vals)
         return CascadeEstimate(vals[0], vals[1], vals[2] if len(vals) > 2 else None, vals)
 

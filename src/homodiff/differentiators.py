@@ -514,25 +514,32 @@ class Diagnostics:
 
     @classmethod
     def _from_state(cls, st: State) -> "Diagnostics":
+        # share = inside / steps where the stage has a projector and steps > 0,
+        # NaN elsewhere; divided only there (no warnings to silence)
         steps = st.steps.astype(np.float64)
-        proj = np.array([_info(s.method)[2] for s in st.stages])
-        if st.kind == _KIND_DIFF:
-            proj_b = np.broadcast_to(proj[0], st.array_shape)
-        else:
-            proj_b = np.broadcast_to(proj.reshape((-1,) + (1,) * len(st.channel_shape)),
-                                     st.array_shape)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            share1 = np.where(proj_b & (steps > 0), st.inside_sd / steps, np.nan)
-            share2 = np.where(proj_b & (steps > 0), st.inside_sd2 / steps, np.nan)
+        proj = [_info(s.method)[2] for s in st.stages]
+        ok = steps > 0
+        if not all(proj):
+            proj_a = np.array(proj).reshape((-1,) + (1,) * len(st.channel_shape))
+            ok = ok & (proj_a[0] if st.kind == _KIND_DIFF else proj_a)
 
-        def out(a: np.ndarray) -> np.ndarray:
-            a = np.array(a)
+        def share(inside: np.ndarray) -> np.ndarray:
+            a = np.full(st.array_shape, np.nan)
+            np.divide(inside, steps, out=a, where=ok)
             a.flags.writeable = False
             return a
 
-        return cls(share_sd=out(share1), share_sd2=out(share2), steps=out(st.steps),
-                   rejected=out(st.rejected), saturated=out(st.saturated),
-                   inside_sd=out(st.inside_sd), inside_sd2=out(st.inside_sd2))
+        def copy(a: np.ndarray) -> np.ndarray:
+            a = a.copy()
+            a.flags.writeable = False
+            return a
+
+        self = object.__new__(cls)  # frozen dataclass: fields set once, here
+        self.__dict__.update(share_sd=share(st.inside_sd), share_sd2=share(st.inside_sd2),
+                             steps=copy(st.steps), rejected=copy(st.rejected),
+                             saturated=copy(st.saturated), inside_sd=copy(st.inside_sd),
+                             inside_sd2=copy(st.inside_sd2))
+        return self
 
 
 # --------------------------------------------------------------------------
@@ -591,15 +598,17 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
     bank.dump(reals, counts)
     reals.flags.writeable = False
     counts.flags.writeable = False
-    # the fields are read-only views of the dumped arrays when the layouts
-    # agree (a differentiator, or one channel or one stage), copies else
+    # the fields are read-only, C-contiguous views of the dumped arrays (a
+    # differentiator) or of one stage-major copy (a cascade)
     if kind == _KIND_DIFF:
         r = reals.reshape((4,) + chan)
         q = counts.reshape((6,) + chan)
     else:
         C = m // K
-        r = reals.reshape(4, C, K).transpose(0, 2, 1).reshape((4, K) + chan)
-        q = counts.reshape(6, C, K).transpose(0, 2, 1).reshape((6, K) + chan)
+        r = np.ascontiguousarray(reals.reshape(4, C, K).transpose(0, 2, 1))
+        q = np.ascontiguousarray(counts.reshape(6, C, K).transpose(0, 2, 1))
+        r = r.reshape((4, K) + chan)
+        q = q.reshape((6, K) + chan)
         r.flags.writeable = False
         q.flags.writeable = False
     # r[j, ...]: an array (0-d for one channel), not a numpy scalar

@@ -516,3 +516,80 @@ def test_streaming_cascade_with_dt_equals_batch_with_t(name):
             for k in range(n)]
     assert same(np.stack(outs, axis=-1), np.stack(r.derivatives))
     assert same(c.state.z2, r.state.z2) and same(c.state.gap, r.state.gap)
+
+
+# --- per-call overhead (issue 6): the cached setups and packed states must not
+# change what a call returns or raises
+
+def test_repeated_parameters_validated_like_the_first_call():
+    g = GAINS["sihd2"]
+    y = signal(50)
+    homodiff.differentiate(y, H, method="sihd2", **g)  # caches this parameter set
+    # same values in other types: errors as on a first call
+    with pytest.raises(TypeError, match="lambda1 must be a real number"):
+        homodiff.differentiate(y, H, method="sihd2", **dict(g, lambda1=True))
+    with pytest.raises(TypeError, match="h must be a real number"):
+        homodiff.differentiate(y, "0.1", method="sihd2", **g)
+    # 1 == 1.0: an int gives the same stage as its float
+    r_int = homodiff.differentiate(y, H, method="sihd2", **dict(g, lambda1=20000))
+    r_flt = homodiff.differentiate(y, H, method="sihd2", **g)
+    assert r_int.state.stages == r_flt.state.stages
+    assert same(r_int.velocity, r_flt.velocity)
+
+
+def test_negative_zero_theta_is_kept():
+    g = dict(GAINS["sihd2"], theta=0.0)
+    y = signal(20)
+    assert math.copysign(1.0, run_theta(y, g, 0.0)) == 1.0
+    assert math.copysign(1.0, run_theta(y, g, -0.0)) == -1.0  # not the cached 0.0
+
+
+def run_theta(y, g, theta):
+    return homodiff.differentiate(y, H, method="sihd2", **dict(g, theta=theta)).state.stages[0].theta
+
+
+def test_setup_cache_is_bounded():
+    from homodiff import differentiators as d
+
+    y = signal(4)
+    for k in range(d._SETUP_CACHE_MAX + 10):
+        homodiff.differentiate(y, H, method="sihd2", **dict(GAINS["sihd2"], lambda1=1.0 + k))
+        assert len(d._SETUP_CACHE) <= d._SETUP_CACHE_MAX
+
+
+@pytest.mark.parametrize("name", list(CASCADES))
+def test_rebuilt_state_resumes_like_the_returned_one(name):
+    # a State built field by field (no packed copy) resumes bitwise like result.state
+    y = signal(300, (3,), nan_at=(40,))
+    a = homodiff.cascade(y[:, :100], H, stages=CASCADES[name])
+    fields = {f: getattr(a.state, f) for f in ("kind", "stages", "h", "channel_shape", "t_last",
+                                               "z1", "z2", "eps", "gap", "started", "steps",
+                                               "inside_sd", "inside_sd2", "rejected",
+                                               "saturated")}
+    rebuilt = homodiff.State(**fields)
+    b1 = homodiff.cascade(y[:, 100:], H, stages=CASCADES[name], state=a.state)
+    b2 = homodiff.cascade(y[:, 100:], H, stages=CASCADES[name], state=rebuilt)
+    assert all(same(u, v) for u, v in zip(b1.derivatives, b2.derivatives))
+    assert b1.state == b2.state
+    one = homodiff.cascade(y, H, stages=CASCADES[name])
+    assert b1.state == one.state
+    # the fields stay read-only and C-contiguous, and pickling keeps only them
+    for f in ("z1", "z2", "eps", "gap", "started", "steps", "inside_sd", "inside_sd2",
+              "rejected", "saturated"):
+        arr = getattr(b1.state, f)
+        assert not arr.flags.writeable and arr.flags.c_contiguous
+        with pytest.raises(ValueError):
+            arr.flags.writeable = True
+    assert pickle.loads(pickle.dumps(b1.state)) == b1.state
+
+
+@pytest.mark.parametrize("channels", [(), (3,), (2, 2)])
+def test_returned_state_fields_cannot_be_made_writeable(channels):
+    # result.state is resumed from its packed copy: its fields must stay frozen
+    st = run("sihd2", signal(30, channels), h=H).state
+    for f in ("z1", "z2", "eps", "gap", "started", "steps", "inside_sd", "inside_sd2",
+              "rejected", "saturated"):
+        arr = getattr(st, f)
+        assert arr.shape == channels and not arr.flags.writeable
+        with pytest.raises(ValueError):
+            arr.flags.writeable = True

@@ -272,10 +272,11 @@ _KEY_TYPES = frozenset((float, int, str, type(None)))
 
 
 def _keyable(values: tuple) -> bool:
-    for v in values:
-        if type(v) not in _KEY_TYPES or (v == 0 and type(v) is float
-                                         and math.copysign(1.0, v) < 0):
-            return False
+    if not _KEY_TYPES.issuperset(map(type, values)):
+        return False
+    if 0.0 in values:  # a zero: a key unless it is a float -0.0
+        return not any(type(v) is float and v == 0 and math.copysign(1.0, v) < 0
+                       for v in values)
     return True
 
 
@@ -310,10 +311,8 @@ def _cascade_key(stages: Any, h: Any) -> tuple | None:
         if type(st) is not dict:
             return None
         items = tuple(st.items())
-        for k, v in items:
-            if type(k) is not str or type(v) not in _KEY_TYPES or (
-                    v == 0 and type(v) is float and math.copysign(1.0, v) < 0):
-                return None
+        if not _keyable(tuple(st)) or not _keyable(tuple(st.values())):
+            return None
         parts.append(items)
     return tuple(parts)
 
@@ -561,26 +560,25 @@ def _to_flat(arr: np.ndarray, kind: str, channels: int, n_stages: int, dtype) ->
 
 
 def _packed(st: State) -> tuple[np.ndarray, np.ndarray]:
-    """The state in the binding's layout (reals (4, C*K), counts (6, C*K)), read-only.
+    """The state in the binding's layout: reals (4, C*K), counts (6, C*K).
 
-    Kept on the State (it is immutable): a state from ``_dump`` carries the
-    arrays the bank filled, so passing it back as ``state=`` costs no repacking.
+    A state from ``_dump`` carries the arrays the bank filled (its fields are
+    views of them that cannot be made writeable), so passing it back as
+    ``state=`` costs no repacking. Other states (built by ``State(...)`` or
+    unpickled) own their fields and are packed on every load.
     """
     packed = st.__dict__.get("_packed")
-    if packed is None:
-        C = math.prod(st.channel_shape)
-        K = len(st.stages)
-        reals = np.empty((4, C * K), dtype=np.float64)
-        counts = np.empty((6, C * K), dtype=np.uint64)
-        for j, name in enumerate(_FLOAT_FIELDS):
-            reals[j] = _to_flat(getattr(st, name), st.kind, C, K, np.float64)
-        for j, name in enumerate(_INT_FIELDS):
-            counts[j] = _to_flat(getattr(st, name), st.kind, C, K, np.uint64)
-        reals.flags.writeable = False
-        counts.flags.writeable = False
-        packed = (reals, counts)
-        st.__dict__["_packed"] = packed
-    return packed
+    if packed is not None:
+        return packed
+    C = math.prod(st.channel_shape)
+    K = len(st.stages)
+    reals = np.empty((4, C * K), dtype=np.float64)
+    counts = np.empty((6, C * K), dtype=np.uint64)
+    for j, name in enumerate(_FLOAT_FIELDS):
+        reals[j] = _to_flat(getattr(st, name), st.kind, C, K, np.float64)
+    for j, name in enumerate(_INT_FIELDS):
+        counts[j] = _to_flat(getattr(st, name), st.kind, C, K, np.uint64)
+    return reals, counts
 
 
 def _load(bank, st: State) -> None:
@@ -598,8 +596,9 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
     bank.dump(reals, counts)
     reals.flags.writeable = False
     counts.flags.writeable = False
-    # the fields are read-only, C-contiguous views of the dumped arrays (a
-    # differentiator) or of one stage-major copy (a cascade)
+    # The fields are views of read-only arrays (the dumped ones for a
+    # differentiator, a stage-major copy for a cascade), so they cannot be made
+    # writeable again: the packed arrays kept for _load stay equal to them.
     if kind == _KIND_DIFF:
         r = reals.reshape((4,) + chan)
         q = counts.reshape((6,) + chan)
@@ -607,13 +606,14 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
         C = m // K
         r = np.ascontiguousarray(reals.reshape(4, C, K).transpose(0, 2, 1))
         q = np.ascontiguousarray(counts.reshape(6, C, K).transpose(0, 2, 1))
-        r = r.reshape((4, K) + chan)
-        q = q.reshape((6, K) + chan)
         r.flags.writeable = False
         q.flags.writeable = False
+        r = r.reshape((4, K) + chan)
+        q = q.reshape((6, K) + chan)
     # r[j, ...]: an array (0-d for one channel), not a numpy scalar
     started = q[0, ...].astype(np.bool_)
     started.flags.writeable = False
+    started = started[...]
     self = object.__new__(State)  # trusted: validated, typed and shaped by the binding
     self.__dict__.update(kind=kind, stages=stages, h=float(h), channel_shape=chan,
                          z1=r[0, ...], z2=r[1, ...], eps=r[2, ...], gap=r[3, ...],
@@ -786,7 +786,7 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
     out = out.reshape((out.shape[0],) + chan + (n,))
     if ax != len(chan):
         out = np.moveaxis(out, -1, ax + 1)
-    derivs = tuple(out)
+    derivs = (out[0], out[1]) if len(out) == 2 else tuple(out)
     res = object.__new__(DiffResult)  # frozen dataclass: fields set once, here
     res.__dict__.update(position=derivs[0], velocity=derivs[1],
                         acceleration=derivs[2] if len(derivs) > 2 else None,
@@ -1077,7 +1077,8 @@ class _Streaming:
         """
         if dt is None and type(y) is float and self._scalar:  # fast path
             self._t_last = math.nan
-            return self._pack1(self._bank.step1(y))
+            vals = self._bank.step1(y)
+            return _tuple_new(Estimate, vals) if self._kind is _KIND_DIFF else self._pack1(vals)
         if dt is not None:
             dtv = _real("dt", dt)
             if not (math.isfinite(dtv) and dtv > 0.0):
@@ -1099,7 +1100,7 @@ class _Streaming:
             raise TypeError(f"y must hold real numbers, got dtype {arr.dtype}")
         if arr.shape != self._chan:
             raise ValueError(f"y must be shaped {self._chan} (channels), got {arr.shape}")
-        yv = arr.reshape(self._C)
+        yv = arr if arr.ndim == 1 else arr.reshape(self._C)
         if yv.dtype != np.float64 or not yv.flags.c_contiguous:
             yv = np.ascontiguousarray(yv, dtype=np.float64)
         out = self._out
@@ -1108,7 +1109,8 @@ class _Streaming:
         else:
             self._bank.step_dt(yv, dtv, out)
         # one copy of every output, split into arrays shaped like the channels
-        return self._pack(tuple(out.reshape(self._out_shape).copy()))
+        o = out.copy() if arr.ndim == 1 else out.reshape(self._out_shape).copy()
+        return self._pack((o[0], o[1]) if self._kind is _KIND_DIFF else tuple(o))
 
     def _pack(self, vals: tuple):
         self._t_last = math.nan
@@ -1322,7 +1324,8 @@ class Cascade(_Streaming):
 
     def _pack1(self, vals: tuple):
         vals = tuple(vals)
-        return CascadeEstimate(vals[0], vals[1], vals[2] if len(vals) > 2 else None, vals)
+        return _tuple_new(CascadeEstimate,
+                          (vals[0], vals[1], vals[2] if len(vals) > 2 else None, vals))
 
     def __repr__(self) -> str:
         return (f"Cascade(h={self._h!r}, stages={[s.as_dict() for s in self._stages]!r}, "

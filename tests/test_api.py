@@ -522,14 +522,20 @@ def test_streaming_cascade_with_dt_equals_batch_with_t(name):
 # change what a call returns or raises
 
 def test_repeated_parameters_validated_like_the_first_call():
-    g = GAINS["sihd2"]
+    g = dict(GAINS["sihd2"], lambda1=1.0)
     y = signal(50)
-    homodiff.differentiate(y, H, method="sihd2", **g)  # caches this parameter set
-    # same values in other types: errors as on a first call
+    homodiff.differentiate(y, 1.0, method="sihd2", **g)  # caches this parameter set
+    # equal values of other types (True == 1 == 1.0): errors as on a first call
     with pytest.raises(TypeError, match="lambda1 must be a real number"):
-        homodiff.differentiate(y, H, method="sihd2", **dict(g, lambda1=True))
+        homodiff.differentiate(y, 1.0, method="sihd2", **dict(g, lambda1=True))
     with pytest.raises(TypeError, match="h must be a real number"):
-        homodiff.differentiate(y, "0.1", method="sihd2", **g)
+        homodiff.differentiate(y, True, method="sihd2", **g)
+    with pytest.raises(TypeError, match="stages\\[0\\]: lambda1 must be a real number"):
+        homodiff.cascade(y, 1.0, stages=[dict(g, method="sihd2", lambda1=True)])
+    homodiff.cascade(y, 1.0, stages=[dict(g, method="sihd2")])
+    with pytest.raises(TypeError, match="stages\\[0\\]: lambda1 must be a real number"):
+        homodiff.cascade(y, 1.0, stages=[dict(g, method="sihd2", lambda1=True)])
+    g = GAINS["sihd2"]
     # 1 == 1.0: an int gives the same stage as its float
     r_int = homodiff.differentiate(y, H, method="sihd2", **dict(g, lambda1=20000))
     r_flt = homodiff.differentiate(y, H, method="sihd2", **g)
@@ -538,14 +544,16 @@ def test_repeated_parameters_validated_like_the_first_call():
 
 
 def test_negative_zero_theta_is_kept():
-    g = dict(GAINS["sihd2"], theta=0.0)
+    # -0.0 == 0.0: a cached 0.0 must not stand in for -0.0 (they print differently)
     y = signal(20)
-    assert math.copysign(1.0, run_theta(y, g, 0.0)) == 1.0
-    assert math.copysign(1.0, run_theta(y, g, -0.0)) == -1.0  # not the cached 0.0
 
+    def theta_of(theta):
+        r = homodiff.differentiate(y, H, method="sihd2", **dict(GAINS["sihd2"], theta=theta))
+        return r.state.stages[0].theta
 
-def run_theta(y, g, theta):
-    return homodiff.differentiate(y, H, method="sihd2", **dict(g, theta=theta)).state.stages[0].theta
+    assert math.copysign(1.0, theta_of(0.0)) == 1.0
+    assert math.copysign(1.0, theta_of(-0.0)) == -1.0
+    assert math.copysign(1.0, theta_of(0.0)) == 1.0
 
 
 def test_setup_cache_is_bounded():

@@ -21,7 +21,8 @@ endif()
 add_library(homodiff_core STATIC
   src/common.c
   src/diff.c
-  src/cascade.c)
+  src/cascade.c
+  src/vpow.c)
 add_library(homodiff::core ALIAS homodiff_core)
 target_include_directories(homodiff_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

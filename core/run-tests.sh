@@ -45,9 +45,12 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
 stage "3/4 object-file check (undefined symbols of libhomodiff_core.a)"
 # Allowed: libm (the pow/sqrt/fabs families of both flavours) and what
 # compilers emit by themselves for struct copies and stack protection
-# (memcpy, memset, memmove, __stack_chk_fail). Anything else (malloc, free,
-# printf, exit, abort, errno, ...) fails.
-ALLOW='^(pow|powf|sqrt|sqrtf|fabs|fabsf|copysign|copysignf|memcpy|memset|memmove|__stack_chk_fail)$'
+# (memcpy, memset, memmove, __stack_chk_fail), and the CPU detection of the
+# compiler's runtime that picks the AVX2 / AVX-512 copy of the vectorised
+# power at load time (src/vpow.c: __cpu_model, __cpu_indicator_init, and the
+# GOT its resolver refers to). Anything else (malloc, free, printf, exit,
+# abort, errno, ...) fails.
+ALLOW='^(pow|powf|sqrt|sqrtf|fabs|fabsf|copysign|copysignf|memcpy|memset|memmove|__stack_chk_fail|__cpu_model|__cpu_indicator_init|_GLOBAL_OFFSET_TABLE_)$'
 LIB="$ROOT/release/libhomodiff_core.a"
 DEFINED="$(nm --defined-only --format=just-symbols "$LIB" 2>/dev/null | grep -v ':$' | sort -u)"
 UNDEF="$(nm -u --format=just-symbols "$LIB" | grep -v ':$' | grep -v '^$' | sort -u)"

@@ -276,9 +276,12 @@ static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys
     return last;
 }
 
-/* Channels whose powers are computed in a row (hd_run). */
+/* Channels whose powers are computed together (hd_run, hd_vpow_n). */
 #ifndef HD_GROUP
-#define HD_GROUP 8
+#define HD_GROUP HD_VPOW_N
+#endif
+#if HD_GROUP != HD_VPOW_N
+#error "HD_GROUP must equal HD_VPOW_N (hd_vpow.h)"
 #endif
 
 /* The block loop over channels side by side: time outer, channel inner, so
@@ -309,15 +312,27 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
         hd_status gl = HD_OK; /* last rejection of this group, at sample glk */
         size_t glk = 0;
         HD_L(hd_pre) pre[HD_GROUP];
+        /* the group's |e| and alpha, padded with (1, 1) past its last channel
+         * so that hd_vpow_n always runs its constant trip count */
+        HD_T ax[HD_GROUP], al[HD_GROUP], ia[HD_GROUP];
         if (prepow)
-            for (c = g; c < ge; ++c)
-                pre[c - g].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[c]) : 0;
+            for (c = 0; c < HD_GROUP; ++c) {
+                ax[c] = al[c] = HD_C(1.0);
+                if (g + c < ge) {
+                    al[c] = st[g + c].p.alpha;
+                    pre[c].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[g + c]) : 0;
+                }
+            }
         for (k = 0; k < n; ++k) {
             const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
-            if (prepow)
+            if (prepow) {
+                /* the powers hd_ipow would give, for the whole group at once */
                 for (c = g; c < ge; ++c)
-                    pre[c - g].ia = HD_L(hd_ipow)(y[yk + (ptrdiff_t)c * ycs] - st[c].z1,
-                                                  st[c].p.alpha);
+                    ax[c - g] = HD_FABS(y[yk + (ptrdiff_t)c * ycs] - st[c].z1);
+                HD_VPOW_GROUP(ax, al, ia);
+                for (c = g; c < ge; ++c)
+                    pre[c - g].ia = ia[c - g];
+            }
             for (c = g; c < ge; ++c) {
                 HD_T v1, v2;
                 HD_TYPE(diff) *s = &st[c];

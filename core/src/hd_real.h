@@ -5,6 +5,8 @@
  *   HD_T, HD_S       type and suffix (as in homodiff.h)
  *   HD_L(name)       a flavour-local name: name_f64 / name_f32
  *   HD_POW, HD_SQRT, HD_FABS   the libm functions of the type
+ *   HD_VPOW1, HD_VPOW_GROUP    |x|^(alpha-1) of hd_vpow.h (one value, a group
+ *                              of HD_VPOW_N): our exp/log in double, powf in float
  *   HD_TMAX          largest finite value (the saturation bound)
  *   HD_TMIN          smallest positive normal value
  *   HD_TEPS          machine epsilon
@@ -16,6 +18,8 @@
 #undef HD_T
 #undef HD_S
 #undef HD_POW
+#undef HD_VPOW1
+#undef HD_VPOW_GROUP
 #undef HD_SQRT
 #undef HD_FABS
 #undef HD_TMAX
@@ -27,6 +31,8 @@
 #define HD_T double
 #define HD_S f64
 #define HD_POW pow
+#define HD_VPOW1 hd_vpow1
+#define HD_VPOW_GROUP hd_vpow_n
 #define HD_SQRT sqrt
 #define HD_FABS fabs
 #define HD_TMAX DBL_MAX
@@ -37,6 +43,8 @@
 #define HD_T float
 #define HD_S f32
 #define HD_POW powf
+#define HD_VPOW1 hd_lpowf1
+#define HD_VPOW_GROUP hd_lpowf_n
 #define HD_SQRT sqrtf
 #define HD_FABS fabsf
 #define HD_TMAX FLT_MAX

@@ -10,6 +10,8 @@
  * inf / inf can arise, so the saturated step cannot produce NaN.
  */
 
+#include "hd_vpow.h" /* hd_vpow1, hd_vpow_n: the power of hd_ipow */
+
 /* The result of one accepted step. */
 typedef struct HD_L(hd_next) {
     HD_T z1, z2, eps; /* new state                                          */
@@ -33,7 +35,7 @@ static inline HD_T HD_L(hd_sign)(HD_T x)
 /*
  * All the powers of one error from a single pow-class call (methods.md,
  * Notation; the speed rule of the core):
- *   ia = |x|^(alpha-1) = 1 / |x|^(1-alpha)   (1/sqrt at alpha = 0.5, 1 at 1)
+ *   ia = |x|^(alpha-1)  (hd_ipow: exp/log of hd_vpow.h; exactly 1 at alpha = 1)
  *   xa = |x|^alpha sign(x)      = x ia
  *   xb = |x|^(2alpha-1) sign(x) = x ia^2      (exactly sign(x) at alpha = 0.5)
  * The negative exponent leaves only multiplications after the pow (no
@@ -56,19 +58,14 @@ static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
     return (s->k2 * (HD_C(1.0) - s->p.theta)) / s->k1;
 }
 
-/* ia = |x|^(alpha-1) alone (the one pow-class call of hd_powers); the
- * multi-channel loop computes it for a group of channels in a row, so that
- * their powers overlap, and hands it to the step (hd_powers with pre). */
+/* ia = |x|^(alpha-1) alone (the one power of hd_powers), by hd_vpow1
+ * (hd_vpow.h: exp/log of our own in double, libm's powf in float);
+ * the multi-channel loop computes it for a group of channels with
+ * HD_VPOW_GROUP, a vectorised loop giving the same bits, and hands
+ * it to the step (hd_powers with pre). */
 static inline HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
 {
-    HD_T ax = HD_FABS(x);
-    if (alpha == HD_C(1.0))
-        return HD_C(1.0);
-    if (x == 0)
-        return (HD_T)HUGE_VAL;
-    if (alpha == HD_C(0.5))
-        return HD_C(1.0) / HD_SQRT(ax);
-    return HD_POW(ax, alpha - HD_C(1.0));
+    return HD_VPOW1(HD_FABS(x), alpha);
 }
 
 /* pre: NULL, or hd_ipow(x, alpha) computed beforehand (same value). */

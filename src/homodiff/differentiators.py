@@ -525,12 +525,12 @@ class Diagnostics:
         def share(inside: np.ndarray) -> np.ndarray:
             a = np.full(st.array_shape, np.nan)
             np.divide(inside, steps, out=a, where=ok)
-            a.flags.writeable = False
+            a.setflags(write=False)
             return a
 
         def copy(a: np.ndarray) -> np.ndarray:
             a = a.copy()
-            a.flags.writeable = False
+            a.setflags(write=False)
             return a
 
         self = object.__new__(cls)  # frozen dataclass: fields set once, here
@@ -594,8 +594,8 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
     reals = np.empty((4, m), dtype=np.float64)
     counts = np.empty((6, m), dtype=np.uint64)
     bank.dump(reals, counts)
-    reals.flags.writeable = False
-    counts.flags.writeable = False
+    reals.setflags(write=False)
+    counts.setflags(write=False)
     # The fields are views of read-only arrays (the dumped ones for a
     # differentiator, a stage-major copy for a cascade), so they cannot be made
     # writeable again: the packed arrays kept for _load stay equal to them.
@@ -606,13 +606,13 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
         C = m // K
         r = np.ascontiguousarray(reals.reshape(4, C, K).transpose(0, 2, 1))
         q = np.ascontiguousarray(counts.reshape(6, C, K).transpose(0, 2, 1))
-        r.flags.writeable = False
-        q.flags.writeable = False
+        r.setflags(write=False)
+        q.setflags(write=False)
         r = r.reshape((4, K) + chan)
         q = q.reshape((6, K) + chan)
     # r[j, ...]: an array (0-d for one channel), not a numpy scalar
     started = q[0, ...].astype(np.bool_)
-    started.flags.writeable = False
+    started.setflags(write=False)
     started = started[...]
     self = object.__new__(State)  # trusted: validated, typed and shaped by the binding
     self.__dict__.update(kind=kind, stages=stages, h=float(h), channel_shape=chan,

@@ -712,21 +712,20 @@ _H_UNREAD = 1.0
 def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, float, float]:
     """Timestamps -> (period of each sample, state h, h for the C init, last timestamp)."""
     tt = np.asarray(t)
-    if tt.dtype == np.bool_ or not (np.issubdtype(tt.dtype, np.floating)
-                                    or np.issubdtype(tt.dtype, np.integer)):
+    if tt.dtype.kind not in _REAL_KINDS:
         raise TypeError(f"t must hold real numbers, got dtype {tt.dtype}")
-    tt = np.ascontiguousarray(tt, dtype=np.float64)
+    tt = np.ascontiguousarray(tt, dtype=np.float64)  # (a 0-d t becomes shape (1,))
     if tt.shape != (n,):
         raise ValueError(f"t must be shaped ({n},), one timestamp per sample along axis; "
                          f"got shape {tt.shape}")
-    bad = np.flatnonzero(~np.isfinite(tt))
-    if bad.size:
-        i = int(bad[0])
+    ok = np.isfinite(tt)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
         raise ValueError(f"t must be finite: t[{i}] = {float(tt[i])!r} (first bad index {i})")
-    d = np.diff(tt)
-    bad = np.flatnonzero(~(d > 0))
-    if bad.size:
-        i = int(bad[0]) + 1
+    d = tt[1:] - tt[:-1]  # np.diff
+    ok = d > 0
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0]) + 1
         raise ValueError(f"t must be strictly increasing: t[{i}] = {float(tt[i])!r} <= "
                          f"t[{i - 1}] = {float(tt[i - 1])!r} (first bad index {i})")
     h_state = state.h if state is not None else math.nan
@@ -741,7 +740,7 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
                                  f"after the state's last timestamp {state.t_last!r} "
                                  "(first bad index 0)")
             dt[0] = first
-        elif state is not None and bool(np.any(state.started)):
+        elif state is not None and bool(state.started.any()):
             # a state from a call without timestamps continues at its period
             if not math.isfinite(state.h):
                 raise ValueError("state has neither a last timestamp (t_last) nor a nominal "

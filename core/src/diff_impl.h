@@ -312,27 +312,40 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
         hd_status gl = HD_OK; /* last rejection of this group, at sample glk */
         size_t glk = 0;
         HD_L(hd_pre) pre[HD_GROUP];
+#if HD_VPOW_VEC
         /* the group's |e| and alpha, padded with (1, 1) past its last channel
-         * so that hd_vpow_n always runs its constant trip count */
+         * so that HD_VPOW_GROUP always runs its constant trip count */
         HD_T ax[HD_GROUP], al[HD_GROUP], ia[HD_GROUP];
         if (prepow)
             for (c = 0; c < HD_GROUP; ++c) {
                 ax[c] = al[c] = HD_C(1.0);
-                if (g + c < ge) {
+                if (g + c < ge)
                     al[c] = st[g + c].p.alpha;
-                    pre[c].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[g + c]) : 0;
-                }
             }
+#endif
+        if (prepow)
+            for (c = g; c < ge; ++c)
+                pre[c - g].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[c]) : 0;
         for (k = 0; k < n; ++k) {
             const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
+#if HD_VPOW_VEC
             if (prepow) {
-                /* the powers hd_ipow would give, for the whole group at once */
+                /* the powers hd_ipow would give, for the whole group at once
+                 * (vectorised) */
                 for (c = g; c < ge; ++c)
                     ax[c - g] = HD_FABS(y[yk + (ptrdiff_t)c * ycs] - st[c].z1);
                 HD_VPOW_GROUP(ax, al, ia);
                 for (c = g; c < ge; ++c)
                     pre[c - g].ia = ia[c - g];
             }
+#else
+            /* libm's power (float): the group's powers in a row, so that
+             * they overlap */
+            if (prepow)
+                for (c = g; c < ge; ++c)
+                    pre[c - g].ia = HD_L(hd_ipow)(y[yk + (ptrdiff_t)c * ycs] - st[c].z1,
+                                                  st[c].p.alpha);
+#endif
             for (c = g; c < ge; ++c) {
                 HD_T v1, v2;
                 HD_TYPE(diff) *s = &st[c];

@@ -5,8 +5,10 @@
  *   HD_T, HD_S       type and suffix (as in homodiff.h)
  *   HD_L(name)       a flavour-local name: name_f64 / name_f32
  *   HD_POW, HD_SQRT, HD_FABS   the libm functions of the type
- *   HD_VPOW1, HD_VPOW_GROUP    |x|^(alpha-1) of hd_vpow.h (one value, a group
- *                              of HD_VPOW_N): our exp/log in double, powf in float
+ *   HD_VPOW1                   |x|^(alpha-1) of hd_vpow.h: our exp/log in
+ *                              double, libm's powf in float
+ *   HD_VPOW_VEC, HD_VPOW_GROUP 1 and the vectorised group call (hd_vpow_n) in
+ *                              double; 0 in float (no group call)
  *   HD_TMAX          largest finite value (the saturation bound)
  *   HD_TMIN          smallest positive normal value
  *   HD_TEPS          machine epsilon
@@ -20,6 +22,7 @@
 #undef HD_POW
 #undef HD_VPOW1
 #undef HD_VPOW_GROUP
+#undef HD_VPOW_VEC
 #undef HD_SQRT
 #undef HD_FABS
 #undef HD_TMAX
@@ -33,6 +36,7 @@
 #define HD_POW pow
 #define HD_VPOW1 hd_vpow1
 #define HD_VPOW_GROUP hd_vpow_n
+#define HD_VPOW_VEC 1
 #define HD_SQRT sqrt
 #define HD_FABS fabs
 #define HD_TMAX DBL_MAX
@@ -44,7 +48,7 @@
 #define HD_S f32
 #define HD_POW powf
 #define HD_VPOW1 hd_lpowf1
-#define HD_VPOW_GROUP hd_lpowf_n
+#define HD_VPOW_VEC 0
 #define HD_SQRT sqrtf
 #define HD_FABS fabsf
 #define HD_TMAX FLT_MAX

@@ -1,5 +1,6 @@
 /*
- * Internal: the power ia = |x|^(alpha-1) of every gain method (methods.md,
+ * Internal: the power ia = |x|^(alpha-1) of the gain methods, double flavour
+ * (the float flavour keeps libm's powf: hd_lpowf1 below) (methods.md,
  * Notation: |e|^a, |e|^(2a-1) and the projector's |e|^(q(1-a)) all follow
  * from it, kernel_common_impl.h), as exp((alpha-1) log|x|) with our own
  * branch-free log and exp, so that a plain loop over a group of channels
@@ -26,6 +27,9 @@
  * core/tests/test_vpow.c against glibc pow over [DBL_TRUE_MIN, DBL_MAX].
  * Special inputs as pow: alpha = 1 gives 1 (for every x, |0|^0 = 1); x = 0
  * gives +inf; x = inf gives 0; NaN stays NaN.
+ * Vectorisation (GCC 12, -O2 and -O3, checked with -fopt-info-vec): every
+ * select is written so that no arithmetic sits in one arm only, or the
+ * compiler branches and the loop stays scalar (results unchanged, slower).
  */
 #ifndef HD_VPOW_H
 #define HD_VPOW_H
@@ -51,7 +55,6 @@ static inline double hd_vp_from(uint64_t u)
 
 #define HD_VP_SQRTH 0x3FE6A09E667F3BCDull  /* bits of sqrt(1/2)          */
 #define HD_VP_ONE 0x3FF0000000000000ull    /* bits of 1                  */
-#define HD_VP_FRAC 0x000FFFFFFFFFFFFFull   /* mantissa field             */
 #define HD_VP_TWO52 4503599627370496.0     /* 2^52                       */
 #define HD_VP_BIAS 0x4330000000000000ull   /* bits of 2^52               */
 #define HD_VP_RND 6755399441055744.0       /* 1.5 * 2^52: adding and subtracting it
@@ -148,7 +151,7 @@ void hd_vpow_n(const double *restrict ax, const double *restrict alpha, double *
  * channel (37 against 25 ns per E2D sample: longer latency) and in eight
  * (11.7 against 10.2 ns), so it was left out. Special cases as before:
  * alpha = 1 gives 1, x = 0 gives +inf, alpha = 0.5 gives 1/sqrt(x). */
-static inline float hd_lpowf1(float ax, float alpha)
+HD_VP_INLINE float hd_lpowf1(float ax, float alpha)
 {
     if (alpha == 1.0f)
         return 1.0f;
@@ -157,15 +160,6 @@ static inline float hd_lpowf1(float ax, float alpha)
     if (alpha == 0.5f)
         return 1.0f / sqrtf(ax);
     return powf(ax, alpha - 1.0f);
-}
-
-/* The float group: the HD_VPOW_N powers in a row, so that they overlap. */
-static inline void hd_lpowf_n(const float *restrict ax, const float *restrict alpha,
-                              float *restrict ia)
-{
-    int i;
-    for (i = 0; i < HD_VPOW_N; ++i)
-        ia[i] = hd_lpowf1(ax[i], alpha[i]);
 }
 
 #endif

@@ -373,10 +373,35 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
 
 /* One instance of hd_run per method (and per channel count 1 / many, per dt):
  * one recursion per method, specialised by constant folding. */
+#define HD_RUN_NC(M, DT)                                                                 \
+    (nc == 1 ? HD_L(hd_run)(st, 1, M, DT, y, ycs, yts, hk, z1, z2, ocs, ots, n)              \
+             : HD_L(hd_run)(st, nc, M, DT, y, ycs, yts, hk, z1, z2, ocs, ots, n))
 #define HD_RUN_CASE(M)                                                                   \
     case M:                                                                              \
-        return nc == 1 ? HD_L(hd_run)(st, 1, M, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n)  \
-                       : HD_L(hd_run)(st, nc, M, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n)
+        return dt ? HD_RUN_NC(M, 1) : HD_RUN_NC(M, 0)
+
+/* The one dispatch on (method, dt, channel count); hk is NULL when dt = 0. */
+static hd_status HD_L(hd_dispatch)(HD_TYPE(diff) *st, size_t nc, hd_method method, int dt,
+                                   const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts, const HD_T *hk,
+                                   HD_T *z1, HD_T *z2, ptrdiff_t ocs, ptrdiff_t ots, size_t n)
+{
+    switch (method) {
+    HD_RUN_CASE(HD_METHOD_E2D);
+    HD_RUN_CASE(HD_METHOD_IMPLICIT);
+    HD_RUN_CASE(HD_METHOD_SIDES);
+    HD_RUN_CASE(HD_METHOD_SIDL);
+    HD_RUN_CASE(HD_METHOD_SIDP);
+    HD_RUN_CASE(HD_METHOD_SIDMP);
+    HD_RUN_CASE(HD_METHOD_SIHD1);
+    HD_RUN_CASE(HD_METHOD_SIHD2);
+    case HD_METHOD_BD:
+    default:
+        return dt ? HD_L(hd_run)(st, nc, HD_METHOD_BD, 1, y, ycs, yts, hk, z1, z2, ocs, ots, n)
+                  : HD_L(hd_run)(st, nc, HD_METHOD_BD, 0, y, ycs, yts, hk, z1, z2, ocs, ots, n);
+    }
+}
+#undef HD_RUN_CASE
+#undef HD_RUN_NC
 
 static hd_status HD_L(hd_block_h)(HD_TYPE(diff) *st, size_t nc, hd_method method,
                                   const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts, HD_T *z1,
@@ -400,19 +425,7 @@ static hd_status HD_L(hd_block_h)(HD_TYPE(diff) *st, size_t nc, hd_method method
         }
         return last;
     }
-    switch (method) {
-    HD_RUN_CASE(HD_METHOD_E2D);
-    HD_RUN_CASE(HD_METHOD_IMPLICIT);
-    HD_RUN_CASE(HD_METHOD_SIDES);
-    HD_RUN_CASE(HD_METHOD_SIDL);
-    HD_RUN_CASE(HD_METHOD_SIDP);
-    HD_RUN_CASE(HD_METHOD_SIDMP);
-    HD_RUN_CASE(HD_METHOD_SIHD1);
-    HD_RUN_CASE(HD_METHOD_SIHD2);
-    case HD_METHOD_BD:
-    default:
-        return HD_L(hd_run)(st, nc, HD_METHOD_BD, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
-    }
+    return HD_L(hd_dispatch)(st, nc, method, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
 }
 
 static hd_status HD_L(hd_block_dt)(HD_TYPE(diff) *st, size_t nc, hd_method method,
@@ -420,21 +433,8 @@ static hd_status HD_L(hd_block_dt)(HD_TYPE(diff) *st, size_t nc, hd_method metho
                                    HD_T *z1, HD_T *z2, ptrdiff_t ocs, ptrdiff_t ots, size_t n)
 {
     const int dt = 1;
-    switch (method) {
-    HD_RUN_CASE(HD_METHOD_E2D);
-    HD_RUN_CASE(HD_METHOD_IMPLICIT);
-    HD_RUN_CASE(HD_METHOD_SIDES);
-    HD_RUN_CASE(HD_METHOD_SIDL);
-    HD_RUN_CASE(HD_METHOD_SIDP);
-    HD_RUN_CASE(HD_METHOD_SIDMP);
-    HD_RUN_CASE(HD_METHOD_SIHD1);
-    HD_RUN_CASE(HD_METHOD_SIHD2);
-    case HD_METHOD_BD:
-    default:
-        return HD_L(hd_run)(st, nc, HD_METHOD_BD, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
-    }
+    return HD_L(hd_dispatch)(st, nc, method, dt, y, ycs, yts, hk, z1, z2, ocs, ots, n);
 }
-#undef HD_RUN_CASE
 
 /* Checks of the multi-channel calls: pointers, and one method for all. */
 static hd_status HD_L(hd_multi_check)(const HD_TYPE(diff) *st, size_t nc, const HD_T *y,

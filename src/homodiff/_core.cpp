@@ -86,39 +86,44 @@ inline const hd_diff_f64 &stage(const hd_cascade_f64 &c, unsigned k) { return c.
 inline void reset_one(hd_diff_f64 &s) { hd_diff_f64_reset(&s); }
 inline void reset_one(hd_cascade_f64 &c) { hd_cascade_f64_reset(&c); }
 
-// Block of n samples of C channels, planar: y (C, n), out[j] (C, n) for
-// j = 0..K. A single differentiator runs every channel in one
-// hd_diff_f64_process_multi call (the channel loop inside the time loop;
-// bitwise equal to one process call per channel); a cascade runs its
-// channels one after the other. The multi calls take at most kGroup channels
-// each: enough to overlap the recursions, few enough that the 3 * kGroup
-// streams of a planar block stay in the cache and the prefetchers' reach.
+// Block of n samples of C channels, planar: y (C, n), output j = 0..K in
+// rows[j], a (C, n) block of its own (one array for all outputs in `process`,
+// caller-owned separate arrays in `process_into`; the same C calls either
+// way, so the results are bitwise equal). A single differentiator runs every
+// channel in one hd_diff_f64_process_multi call (the channel loop inside the
+// time loop; bitwise equal to one process call per channel); a cascade runs
+// its channels one after the other. The multi calls take at most kGroup
+// channels each: enough to overlap the recursions, few enough that the
+// 3 * kGroup streams of a planar block stay in the cache and the
+// prefetchers' reach.
 constexpr size_t kGroup = 16;
-inline void process_block(hd_diff_f64 *s, size_t C, const double *y, double *out, size_t n) {
+inline void process_block(hd_diff_f64 *s, size_t C, const double *y, double *const *rows,
+                          size_t n) {
     const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
     for (size_t g = 0; g < C; g += kGroup)
         hd_diff_f64_process_multi(s + g, std::min(kGroup, C - g), y + g * n, cs, 1,
-                                  out + g * n, out + (C + g) * n, cs, 1, n);
+                                  rows[0] + g * n, rows[1] + g * n, cs, 1, n);
 }
-inline void process_block(hd_cascade_f64 *c, size_t C, const double *y, double *out, size_t n) {
+inline void process_block(hd_cascade_f64 *c, size_t C, const double *y, double *const *rows,
+                          size_t n) {
     std::vector<double *> ptr(c[0].n_stages + 1);
     for (size_t i = 0; i < C; ++i) {
-        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = out + (j * C + i) * n;
+        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = rows[j] + i * n;
         hd_cascade_f64_process(&c[i], y + i * n, ptr.data(), n);
     }
 }
 inline void process_dt_block(hd_diff_f64 *s, size_t C, const double *y, const double *h,
-                             double *out, size_t n) {
+                             double *const *rows, size_t n) {
     const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
     for (size_t g = 0; g < C; g += kGroup)
         hd_diff_f64_process_multi_dt(s + g, std::min(kGroup, C - g), y + g * n, cs, 1, h,
-                                     out + g * n, out + (C + g) * n, cs, 1, n);
+                                     rows[0] + g * n, rows[1] + g * n, cs, 1, n);
 }
 inline void process_dt_block(hd_cascade_f64 *c, size_t C, const double *y, const double *h,
-                             double *out, size_t n) {
+                             double *const *rows, size_t n) {
     std::vector<double *> ptr(c[0].n_stages + 1);
     for (size_t i = 0; i < C; ++i) {
-        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = out + (j * C + i) * n;
+        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = rows[j] + i * n;
         hd_cascade_f64_process_dt(&c[i], y + i * n, h, ptr.data(), n);
     }
 }
@@ -153,23 +158,33 @@ public:
         const size_t C = check_block(y, out);
         const size_t n = y.shape(1);
         if (C == 0 || n == 0) return;
-        const double *yp = y.data();
-        double *op = out.data();
-        nb::gil_scoped_release release;
-        process_block(st_.data(), C, yp, op, n);
+        run(y, nullptr, split(out.data(), C, n));
     }
 
     void process_dt(CArr2 y, CArr1 h, OArr3 out) {
         const size_t C = check_block(y, out);
         const size_t n = y.shape(1);
-        if (h.shape(0) != n)
-            throw nb::value_error("process_dt: h must have one period per sample");
+        check_periods(h, n);
         if (C == 0 || n == 0) return;
-        const double *yp = y.data();
-        const double *hp = h.data();
-        double *op = out.data();
-        nb::gil_scoped_release release;
-        process_dt_block(st_.data(), C, yp, hp, op, n);
+        run(y, h.data(), split(out.data(), C, n));
+    }
+
+    // Caller-owned outputs: outs is a sequence of K+1 arrays (C, n), one per
+    // output, each C-contiguous (the Python layer checks dtype, writeability
+    // and overlaps before calling).
+    void process_into(CArr2 y, std::vector<OArr2> outs) {
+        const size_t n = y.shape(1);
+        const std::vector<double *> rows = check_outs(y, outs);
+        if (y.shape(0) == 0 || n == 0) return;
+        run(y, nullptr, rows);
+    }
+
+    void process_dt_into(CArr2 y, CArr1 h, std::vector<OArr2> outs) {
+        const size_t n = y.shape(1);
+        const std::vector<double *> rows = check_outs(y, outs);
+        check_periods(h, n);
+        if (y.shape(0) == 0 || n == 0) return;
+        run(y, h.data(), rows);
     }
 
     // One sample per channel: y (C,), out (K+1, C).
@@ -300,6 +315,44 @@ private:
         return C;
     }
 
+    static void check_periods(const CArr1 &h, size_t n) {
+        if (h.shape(0) != n)
+            throw nb::value_error("process_dt: h must have one period per sample");
+    }
+
+    std::vector<double *> split(double *out, size_t C, size_t n) const {
+        std::vector<double *> rows(outputs());
+        for (size_t j = 0; j < rows.size(); ++j) rows[j] = out + j * C * n;
+        return rows;
+    }
+
+    std::vector<double *> check_outs(const CArr2 &y, std::vector<OArr2> &outs) const {
+        const size_t C = st_.size();
+        if (y.shape(0) != C)
+            throw nb::value_error("process: y has a wrong number of channels");
+        if (outs.size() != outputs())
+            throw nb::value_error("process_into: outs must hold one array per output");
+        std::vector<double *> rows(outs.size());
+        for (size_t j = 0; j < outs.size(); ++j) {
+            if (outs[j].shape(0) != C || outs[j].shape(1) != y.shape(1))
+                throw nb::value_error("process_into: each out must be shaped (channels, samples)");
+            rows[j] = outs[j].data();
+        }
+        return rows;
+    }
+
+    // y (C, n), optional periods h (n,), output rows: the C calls, GIL released.
+    void run(const CArr2 &y, const double *h, const std::vector<double *> &rows) {
+        const size_t C = st_.size();
+        const size_t n = y.shape(1);
+        const double *yp = y.data();
+        nb::gil_scoped_release release;
+        if (h)
+            process_dt_block(st_.data(), C, yp, h, rows.data(), n);
+        else
+            process_block(st_.data(), C, yp, rows.data(), n);
+    }
+
     size_t check_sample(const CArr1 &y, const OArr2 &out) const {
         const size_t C = st_.size();
         if (y.shape(0) != C) throw nb::value_error("step: y has a wrong number of channels");
@@ -351,6 +404,11 @@ void bind_bank(nb::module_ &m, const char *name, const char *doc) {
         .def("process_dt", &B::process_dt, nb::arg("y"), nb::arg("h"),
              nb::arg("out").noconvert(),
              "y (C, n), per-sample periods h (n,) -> out (K+1, C, n); GIL released.")
+        .def("process_into", &B::process_into, nb::arg("y"), nb::arg("outs").noconvert(),
+             "y (C, n) -> outs: K+1 caller-owned arrays (C, n); GIL released.")
+        .def("process_dt_into", &B::process_dt_into, nb::arg("y"), nb::arg("h"),
+             nb::arg("outs").noconvert(),
+             "y (C, n), per-sample periods h (n,) -> outs: K+1 arrays (C, n); GIL released.")
         .def("step", &B::step, nb::arg("y"), nb::arg("out").noconvert(),
              "One sample per channel: y (C,) -> out (K+1, C).")
         .def("step_dt", &B::step_dt, nb::arg("y"), nb::arg("dt"), nb::arg("out").noconvert(),

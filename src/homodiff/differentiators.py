@@ -681,8 +681,9 @@ class DiffResult:
         return self.state.diagnostics
 
 
-def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int]:
-    """y -> (C-contiguous float64 (channels, n), normalized axis, channel shape, n)."""
+def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, np.ndarray, int, tuple[int, ...], int]:
+    """y -> (y as an array, C-contiguous float64 (channels, n), normalized axis,
+    channel shape, n)."""
     arr = np.asarray(y)
     if arr.dtype.kind not in _REAL_KINDS:
         raise TypeError(f"y must hold real numbers (float or integer dtype), got dtype "
@@ -700,7 +701,63 @@ def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, int, tuple[int, ...], int
     y2 = moved.reshape(math.prod(chan), n)  # a view when it can be (1-D: always)
     if y2.dtype != np.float64 or not y2.flags.c_contiguous:
         y2 = np.ascontiguousarray(y2, dtype=np.float64)
-    return y2, ax, chan, n
+    return arr, y2, ax, chan, n
+
+
+# Bound on the work of np.shares_memory for the overlap checks of out= (exact
+# for the usual layouts, whose address ranges settle it at once); beyond it the
+# arrays are reported as possibly overlapping.
+_OVERLAP_MAX_WORK = 1 << 20
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    try:
+        return bool(np.shares_memory(a, b, max_work=_OVERLAP_MAX_WORK))
+    except np.exceptions.TooHardError:
+        return True
+
+
+def _check_out(out: Any, arr: np.ndarray, ax: int, chan: tuple[int, ...], n: int,
+               n_out: int, caller: str) -> tuple[tuple[np.ndarray, ...], list | None]:
+    """Validates ``out=`` (nothing is written here) -> (the arrays, the kernel's
+    (channels, n) C-contiguous views of them, or None to compute into a
+    temporary and copy)."""
+    what = (f"out must be a tuple of {n_out} float64 arrays shaped like y {arr.shape} "
+            f"({'position, velocity' if n_out == 2 else 'position and one per derivative'})")
+    if not isinstance(out, (tuple, list)):
+        raise TypeError(f"{caller}(): {what}, got {type(out).__name__}")
+    if len(out) != n_out:
+        raise ValueError(f"{caller}(): {what}, got {len(out)} array(s)")
+    outs = tuple(out)
+    for j, o in enumerate(outs):
+        if not isinstance(o, np.ndarray):
+            raise TypeError(f"{caller}(): {what}; out[{j}] is a {type(o).__name__}")
+        if o.dtype != np.float64:
+            raise ValueError(f"{caller}(): {what}; out[{j}] has dtype {o.dtype}")
+        if o.shape != arr.shape:
+            raise ValueError(f"{caller}(): {what}; out[{j}] is shaped {o.shape}")
+        if not o.flags.writeable:
+            raise ValueError(f"{caller}(): {what}; out[{j}] is read-only")
+        if _overlap(o, arr):
+            raise ValueError(f"{caller}(): {what}; out[{j}] shares memory with y "
+                             "(in-place processing is not supported here)")
+        for i in range(j):
+            if _overlap(o, outs[i]):
+                raise ValueError(f"{caller}(): {what}; out[{i}] and out[{j}] share memory")
+    # the kernel writes (channels, n) C-contiguous blocks: a view of each out
+    # when its layout allows, else a temporary (copied into out afterwards)
+    views = []
+    C = math.prod(chan)
+    for o in outs:
+        m = o if ax == o.ndim - 1 else np.moveaxis(o, ax, -1)
+        try:
+            v = m.reshape((C, n), copy=False)
+        except ValueError:
+            return outs, None
+        if not v.flags.c_contiguous:  # (strides of length-1 axes never read)
+            return outs, None
+        views.append(v)
+    return outs, views
 
 
 # The C init needs a valid h; with timestamps the only step that reads it is
@@ -753,12 +810,12 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
 
 
 def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
-         caller: str) -> DiffResult:
+         caller: str, out: Any = None) -> DiffResult:
     if h is None and t is None:
         raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
     if h is not None and t is not None:
         raise TypeError(f"{caller}() takes either h or t, not both")
-    y2, ax, chan, n = _as_signal(y, axis)
+    arr, y2, ax, chan, n = _as_signal(y, axis)
     if t is None:
         # setup(h): (h checked, stages, bank arguments); cached per parameter set
         hv, stages, bank_args = setup(h)
@@ -771,21 +828,36 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
         hv, stages, bank_args = setup(hv)
         st = _check_state(state, kind, stages, chan)
     C = y2.shape[0]
+    if out is not None:  # checked before anything runs: an error writes nothing
+        outs, views = _check_out(out, arr, ax, chan, n, len(stages) + 1, caller)
     bank = (_core.new_diff_bank if kind == _KIND_DIFF else _core.new_cascade_bank)(
         *bank_args, C)
     if st is not None:
         _load(bank, st)
-    out = np.empty((bank.outputs, C, n), dtype=np.float64)
-    if dt is None:
-        bank.process(y2, out)
+    if out is not None and views is not None:
+        # caller-owned outputs written in place by the kernel
+        if dt is None:
+            bank.process_into(y2, views)
+        else:
+            bank.process_dt_into(y2, dt, views)
+        derivs = outs
     else:
-        bank.process_dt(y2, dt, out)
+        buf = np.empty((bank.outputs, C, n), dtype=np.float64)
+        if dt is None:
+            bank.process(y2, buf)
+        else:
+            bank.process_dt(y2, dt, buf)
+        # (outputs, channels, n) -> one array per output shaped like y (views of buf)
+        buf = buf.reshape((buf.shape[0],) + chan + (n,))
+        if ax != len(chan):
+            buf = np.moveaxis(buf, -1, ax + 1)
+        if out is None:
+            derivs = (buf[0], buf[1]) if len(buf) == 2 else tuple(buf)
+        else:  # a layout the kernel cannot write: computed in buf, copied
+            for o, b in zip(outs, buf):
+                np.copyto(o, b)
+            derivs = outs
     new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last)
-    # (outputs, channels, n) -> one array per output shaped like y (views of out)
-    out = out.reshape((out.shape[0],) + chan + (n,))
-    if ax != len(chan):
-        out = np.moveaxis(out, -1, ax + 1)
-    derivs = (out[0], out[1]) if len(out) == 2 else tuple(out)
     res = object.__new__(DiffResult)  # frozen dataclass: fields set once, here
     res.__dict__.update(position=derivs[0], velocity=derivs[1],
                         acceleration=derivs[2] if len(derivs) > 2 else None,
@@ -796,7 +868,8 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
 def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
                   lambda1: float | None = None, lambda2: float | None = None,
                   alpha: float | None = None, mu: float = 1.0, theta: float = 0.0,
-                  axis: int = -1, state: State | None = None) -> DiffResult:
+                  axis: int = -1, state: State | None = None,
+                  out: tuple[np.ndarray, np.ndarray] | None = None) -> DiffResult:
     r"""Position and velocity of sampled signals by a discretized differentiator.
 
     Each step (``e = y_k - z1``, ``k1 = lambda1 mu``, ``k2 = lambda2 mu^2``;
@@ -855,11 +928,23 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
     state : State, optional
         ``result.state`` of the previous chunk (same method, parameters and
         channels; the sampling period may differ). Default: fresh start.
+    out : tuple of 2 ndarray, optional
+        Caller-owned ``(position, velocity)`` arrays to write the result into,
+        like numpy's ``out=``: float64, shaped like ``y``, writeable, sharing
+        no memory with ``y`` nor with each other. They are returned in the
+        result (``result.velocity is out[1]``). Reusing them over many blocks
+        saves allocating and first touching fresh pages on every call. When
+        their layout is not the kernel's (C-contiguous with ``axis`` last
+        once the channels are flattened, e.g. ``axis=0`` of a 2-D array or a
+        strided view), the result is computed into a temporary and copied:
+        still correct, but slower than not passing ``out``. A bad ``out``
+        raises before anything is computed and writes nothing.
 
     Returns
     -------
     DiffResult
-        ``position``, ``velocity`` shaped like ``y``; ``state``;
+        ``position``, ``velocity`` shaped like ``y`` (the arrays of ``out``
+        if given); ``state``;
         ``diagnostics`` (share of steps inside SD and SD', rejected and
         saturated steps, per channel).
 
@@ -869,7 +954,8 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         Missing gain, ``h``/``t`` both or neither given, non-real input.
     ValueError
         A parameter out of range (the message names it and its range), bad
-        ``t``, or a ``state`` from another method or shape.
+        ``t``, a ``state`` from another method or shape, or a bad ``out``
+        (wrong number of arrays, dtype, shape, read-only, overlapping).
 
     Examples
     --------
@@ -895,16 +981,28 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
     ...                            state=a.state)
     >>> bool(np.array_equal(np.concatenate([a.velocity, b.velocity]), r.velocity))
     True
+
+    Blocks written into reused buffers (``out=``), the state carried over:
+
+    >>> z1, z2 = np.empty(3), np.empty(3)
+    >>> st = None
+    >>> for blk in (y[:3], y[3:]):
+    ...     res = homodiff.differentiate(blk, h, lambda1=20.0, lambda2=200.0, alpha=0.9,
+    ...                                  state=st, out=(z1, z2))
+    ...     st = res.state
+    >>> res.velocity is z2, bool(np.array_equal(z2, r.velocity[3:]))
+    (True, True)
     """
 
     def setup(hv: Any) -> tuple:
         return _diff_setup(method, lambda1, lambda2, alpha, mu, theta, hv)
 
-    return _run(y, h, t, axis, state, _KIND_DIFF, setup, "differentiate")
+    return _run(y, h, t, axis, state, _KIND_DIFF, setup, "differentiate", out)
 
 
 def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
-            axis: int = -1, state: State | None = None) -> DiffResult:
+            axis: int = -1, state: State | None = None,
+            out: tuple[np.ndarray, ...] | None = None) -> DiffResult:
     """Higher derivatives by a cascade of second-order differentiators.
 
     Stage 0 reads ``y`` and gives the position and the velocity; stage i > 0
@@ -919,6 +1017,12 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
     ----------
     y, h, t, axis, state
         As in :func:`differentiate`.
+    out : tuple of ndarray, optional
+        Caller-owned arrays for ``derivatives`` (position, then one per
+        stage: velocity, acceleration, ...), as in :func:`differentiate`
+        (float64, shaped like ``y``, writeable, no overlap; returned in the
+        result; a layout other than the kernel's is computed into a
+        temporary and copied).
     stages : list of dict
         1 to 4 stages, each a dict with ``method`` (default ``'sihd2'``) and the
         parameters it uses (``lambda1, lambda2, alpha, mu, theta``, as in
@@ -947,12 +1051,15 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
     array([2., 2., 2.])
     >>> len(r.derivatives)
     3
+    >>> bufs = tuple(np.empty(8) for _ in range(3))
+    >>> homodiff.cascade(tt**2, h, stages=st, out=bufs).acceleration is bufs[2]
+    True
     """
 
     def setup(hv: Any) -> tuple:
         return _cascade_setup(stages, hv, "cascade")
 
-    return _run(y, h, t, axis, state, _KIND_CASCADE, setup, "cascade")
+    return _run(y, h, t, axis, state, _KIND_CASCADE, setup, "cascade", out)
 
 
 # --------------------------------------------------------------------------

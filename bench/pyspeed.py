@@ -68,17 +68,50 @@ def _time(fn, *args, **kw) -> tuple[float, object]:
     return time.perf_counter() - t0, out
 
 
+def _numpy_hugepage() -> int:
+    """numpy's huge-page advice for large allocations (1 on, 0 off): the C
+    loop's fresh outputs are allocated the same way."""
+    try:
+        from numpy._core import multiarray
+        return int(bool(multiarray._get_madvise_hugepage()))
+    except (ImportError, AttributeError):  # not Linux / another numpy layout
+        return 0
+
+
+def _warm_fresh(n: int) -> None:
+    """Allocates, touches and frees two blocks the size of the outputs (2 n
+    float64), as bench_core's loop does before its timed fresh allocation,
+    so that the timed allocation sees the steady state of repeated calls
+    whatever ran before: glibc's mmap threshold raised by the first free
+    (below 32 MiB the next blocks come from the resident heap), and recently
+    freed pages (on a VM that reports free pages to the host, memory freed
+    seconds ago costs a host fault at its next first touch)."""
+    for _ in range(2):
+        w = np.empty(2 * n)
+        w.fill(0.0)
+        del w
+
+
 def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
-               log=print) -> list[dict]:
+               log=print, warm: bool = True) -> list[dict]:
     """For each (method, n): per repetition, the C loop (hd_diff_f64_process,
-    one subprocess, one rep) then homodiff.differentiate on the same array.
-    The C loop is timed twice: with fresh output buffers (malloc + first
-    touch of the pages timed, as the Python call must allocate its outputs:
-    the fair comparison) and with reused, already touched ones (the kernel
-    alone). Both ratios are reported; the target is judged on the fair one.
-    The outputs are compared at probe points (bitwise)."""
+    one subprocess, one rep) then homodiff.differentiate on the same array,
+    allocating its outputs, then with caller-owned outputs (``out=``).
+
+    Two like-for-like pairs, each ratio taken within one repetition:
+    * fresh: the Python call allocates its outputs (numpy) and touches their
+      pages for the first time; the C loop does the same (allocated like
+      numpy, with numpy's huge-page advice, first touch timed);
+    * reused: ``differentiate(..., out=(z1, z2))`` into preallocated, already
+      touched arrays against the C loop into reused, touched outputs.
+    With ``warm`` (default), both fresh allocations are preceded by touching
+    and freeing a block of the same size (see _warm_fresh), so that neither
+    side's figure depends on the order of the runs. The target is judged on
+    both pairs; the velocities are compared with the C loop's at probe
+    points (bitwise)."""
     import homodiff
 
+    hugepage = _numpy_hugepage()
     rows = []
     for method, n in cases:
         params = seed_params(method)
@@ -86,39 +119,62 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
         y = bench_signal(method, n)
         path = tmpdir / f"batch_{method}_{n}.f64"
         y.tofile(path)
-        c_ns, c_fresh_ns, py_ns, probe_ok = [], [], [], True
+        # caller-owned outputs, touched once before the repetitions
+        z1 = np.empty(n)
+        z2 = np.empty(n)
+        z1.fill(0.0)
+        z2.fill(0.0)
+        c_ns, c_fresh_ns, py_ns, py_out_ns, probe_ok = [], [], [], [], True
+        vm_thp, vm_compact = [], []
         try:
             for r in range(reps):
                 res = cbench._run_json(
                     [str(exe), "loop", method, str(path), str(n), "1", repr(h),
                      *(repr(float(params.get(k, d))) for k, d in
                        (("lambda1", 0.0), ("lambda2", 0.0), ("mu", 1.0), ("alpha", 1.0),
-                        ("theta", 0.0)))], timeout=3600)
+                        ("theta", 0.0))), str(hugepage), str(int(warm))], timeout=3600)
                 c_ns.append(res["ns_per_sample"][0])
                 c_fresh_ns.append(res["ns_per_sample_fresh"][0])
+                vm_thp.append(res["fresh_vmstat"]["thp_fault_alloc"][0])
+                vm_compact.append(res["fresh_vmstat"]["compact_stall"][0])
+                idx = np.asarray(res["probe_index"], dtype=np.int64)
+                probe = np.asarray(res["probe_velocity"])
+                if warm:
+                    _warm_fresh(n)
                 dt, out = _time(homodiff.differentiate, y, h, method=method, **params)
                 py_ns.append(dt * 1e9 / n)
-                v = np.asarray(out.velocity)
-                idx = np.asarray(res["probe_index"], dtype=np.int64)
-                if not np.array_equal(v[idx], np.asarray(res["probe_velocity"])):
+                if not np.array_equal(np.asarray(out.velocity)[idx], probe):
                     probe_ok = False
-                del out, v
+                del out
+                dt, out = _time(homodiff.differentiate, y, h, method=method, **params,
+                                out=(z1, z2))
+                py_out_ns.append(dt * 1e9 / n)
+                if out.velocity is not z2 or not np.array_equal(z2[idx], probe):
+                    probe_ok = False
+                del out
         finally:
             path.unlink(missing_ok=True)
+        del z1, z2
         row = {"method": method, "n": n, "c_ns_per_sample": summary(c_ns),
                "c_fresh_ns_per_sample": summary(c_fresh_ns),
                "python_ns_per_sample": summary(py_ns),
+               "python_out_ns_per_sample": summary(py_out_ns),
                "ratio_python_over_c": ratio_summary(py_ns, c_ns),
                "ratio_python_over_c_fresh": ratio_summary(py_ns, c_fresh_ns),
-               "outputs_equal_at_probes": probe_ok, "raw_c": c_ns, "raw_c_fresh": c_fresh_ns,
-               "raw_python": py_ns}
+               "ratio_python_out_over_c": ratio_summary(py_out_ns, c_ns),
+               "outputs_equal_at_probes": probe_ok, "hugepage_advice": hugepage,
+               "warm_fresh": bool(warm), "c_fresh_thp_fault_alloc": vm_thp,
+               "c_fresh_compact_stall": vm_compact, "raw_c": c_ns,
+               "raw_c_fresh": c_fresh_ns, "raw_python": py_ns, "raw_python_out": py_out_ns}
         row["meets_target"] = row["ratio_python_over_c_fresh"]["median"] <= TARGET_BATCH_OVER_C
         row["meets_target_reused"] = row["ratio_python_over_c"]["median"] <= TARGET_BATCH_OVER_C
+        row["meets_target_out"] = row["ratio_python_out_over_c"]["median"] <= TARGET_BATCH_OVER_C
         log(f"  batch {method} n={n:.0e}: C {row['c_fresh_ns_per_sample']['median']:.3g} ns fresh "
-            f"/ {row['c_ns_per_sample']['median']:.3g} reused, "
-            f"Python {row['python_ns_per_sample']['median']:.3g} ns/sample, "
-            f"ratio {row['ratio_python_over_c_fresh']['median']:.3f} / "
-            f"{row['ratio_python_over_c']['median']:.3f}")
+            f"/ {row['c_ns_per_sample']['median']:.3g} reused; Python "
+            f"{row['python_ns_per_sample']['median']:.3g} allocating / "
+            f"{row['python_out_ns_per_sample']['median']:.3g} out= ns/sample; ratios "
+            f"fresh {row['ratio_python_over_c_fresh']['median']:.3f}, "
+            f"out=/reused {row['ratio_python_out_over_c']['median']:.3f}")
         if not probe_ok:
             raise cbench.BenchError(f"batch {method} n={n}: Python outputs differ from the C loop")
         rows.append(row)

@@ -85,6 +85,10 @@ def _targets(res):
             r = _med(b["ratio_python_over_c"])
             rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop with reused outputs ≤ 1.10",
                          num(r), _ok(b["meets_target_reused"])])
+            if "ratio_python_out_over_c" in b:  # the like-for-like pair of reused outputs
+                r = _med(b["ratio_python_out_over_c"])
+                rows.append([f"Python batch {b['method']} n={b['n']:.0e} with out= (reused outputs) "
+                             "/ C loop with reused outputs ≤ 1.10", num(r), _ok(b["meets_target_out"])])
         else:
             r = _med(b["ratio_python_over_c"])
             rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop ≤ 1.10", num(r),

@@ -6,11 +6,13 @@
  * dependent chain and independent values) and of the memory traffic.
  *
  *   bench_core suite N REPS N_MEM          -> JSON on stdout
- *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA
+ *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA [HUGEPAGE WARM]
  *        times hd_diff_f64_process over N float64 read from FILE (raw,
  *        native endian), for the Python batch comparison, with fresh output
- *        buffers (malloc + first touch timed, as in the Python call) and
- *        with reused, already touched ones -> JSON on stdout
+ *        buffers (allocated like numpy, first touch timed, as in the Python
+ *        call; HUGEPAGE: numpy's huge-page advice, default 1; WARM: two
+ *        same-size blocks touched and freed first, default 1, see loop()) and with
+ *        reused, already touched ones -> JSON on stdout
  *
  * Clock: clock_gettime(CLOCK_MONOTONIC). Every case is timed REPS times; the
  * repetitions are interleaved over the cases (rep 1 of every case, then rep
@@ -128,23 +130,50 @@ static void make_signal(double *y, size_t n, double h, signal_kind kind, int c)
     }
 }
 
-/* Fresh output memory allocated the way numpy allocates an array's data on
- * Linux (so that the C and Python figures pay the same first-touch cost):
- * blocks of 4 MiB and more are aligned to 2 MiB and advised to use
- * transparent huge pages (numpy's madvise hugepage default). NULL if out of
- * memory. */
-static void *fresh_alloc(size_t bytes)
+/* Fresh output memory allocated the way numpy 2 allocates an array's data
+ * on Linux (numpy/_core/src/multiarray/alloc.c), so that the C and Python
+ * figures pay the same first-touch cost: plain malloc, then, for blocks of
+ * 4 MiB and more and when numpy's huge-page advice is on (`hugepage`, the
+ * value of numpy._core.multiarray._get_madvise_hugepage() passed by the
+ * caller), madvise(MADV_HUGEPAGE) from the next 4096-byte boundary to the
+ * end of the block. NULL if out of memory. */
+static void *fresh_alloc(size_t bytes, int hugepage)
 {
+    void *p = malloc(bytes ? bytes : 1);
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-    if (bytes >= ((size_t)4 << 20)) {
-        void *p = NULL;
-        if (posix_memalign(&p, (size_t)2 << 20, bytes) != 0)
-            return NULL;
-        (void)madvise(p, bytes, MADV_HUGEPAGE);
-        return p;
+    if (p && hugepage && bytes >= ((size_t)1 << 22)) {
+        size_t off = 4096u - (size_t)((uintptr_t)p % 4096u);
+        (void)madvise((char *)p + off, bytes - off, MADV_HUGEPAGE);
     }
+#else
+    (void)hugepage;
 #endif
-    return malloc(bytes ? bytes : 1);
+    return p;
+}
+
+/* Global counters of /proc/vmstat around each fresh allocation: whether the
+ * pages came as transparent huge pages and whether the kernel compacted
+ * memory for them (-1 where /proc/vmstat is unreadable). System-wide: other
+ * processes add to them too. */
+enum { VM_THP_ALLOC, VM_THP_FALLBACK, VM_COMPACT_STALL, VM_PGFAULT, VM_N };
+static const char *const VM_KEYS[VM_N] = {"thp_fault_alloc", "thp_fault_fallback",
+                                          "compact_stall", "pgfault"};
+
+static void vmstat_read(long long *v)
+{
+    char key[64];
+    long long x;
+    int i;
+    FILE *fp = fopen("/proc/vmstat", "r");
+    for (i = 0; i < VM_N; ++i)
+        v[i] = -1;
+    if (!fp)
+        return;
+    while (fscanf(fp, "%63s %lld", key, &x) == 2)
+        for (i = 0; i < VM_N; ++i)
+            if (strcmp(key, VM_KEYS[i]) == 0)
+                v[i] = x;
+    fclose(fp);
 }
 
 static void *xmalloc(size_t bytes)
@@ -474,18 +503,37 @@ static int suite(size_t n, int reps, size_t n_mem)
 }
 
 /* Times hd_diff_f64_process over the samples of a file (the same array the
- * Python batch run gets). */
+ * Python batch run gets).
+ *
+ * Fresh outputs: allocated like numpy's (fresh_alloc) and first touched
+ * inside the timed region. With WARM = 1 (the default), two blocks of the
+ * same size are allocated, touched and freed just before, as the Python side
+ * does before its timed call, so that the timed allocation sees the steady
+ * state of repeated calls whatever ran before:
+ *   - glibc's dynamic mmap threshold: the first block is mmapped and its
+ *     free raises the threshold (up to 32 MiB), so from the second call on
+ *     blocks below it come from the heap, whose freed top stays resident
+ *     (no page faults at all); larger blocks are always mmapped, faulted in;
+ *   - on a VM whose balloon reports free pages to the host (virtio-balloon
+ *     free page reporting, 2 MiB blocks), memory freed more than about 2 s
+ *     earlier has been handed back to the host and its next first touch
+ *     costs a host page fault too (measured here: 30-50 ns per 16 bytes of
+ *     output instead of 3-6), so without the warm-up the figure depends on
+ *     how long ago the previous run freed its memory: the order of the runs.
+ * WARM = 0 times whatever memory comes. */
 static int loop(int argc, char **argv)
 {
     method_cfg cfg;
     const char *path;
     size_t n, got, k;
-    int reps, r;
+    int reps, r, i, hugepage = 1, warm = 1;
     double *y, *z1, *z2, *t, *tf, sum = 0.0, sum_fresh = 0.0;
+    long long (*vm)[VM_N];
     hd_diff_f64 st;
     FILE *fp;
-    if (argc != 12) {
-        fprintf(stderr, "usage: bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA\n");
+    if (argc != 12 && argc != 14) {
+        fprintf(stderr, "usage: bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA "
+                        "THETA [HUGEPAGE WARM]\n");
         return 2;
     }
     if (hd_method_from_name(argv[2], &cfg.method) != HD_OK) {
@@ -502,8 +550,12 @@ static int loop(int argc, char **argv)
     cfg.mu = strtod(argv[9], NULL);
     cfg.alpha = strtod(argv[10], NULL);
     cfg.theta = strtod(argv[11], NULL);
-    if (n == 0 || reps < 1) {
-        fprintf(stderr, "bench_core: N must be >= 1 and REPS >= 1\n");
+    if (argc == 14) {
+        hugepage = atoi(argv[12]);
+        warm = atoi(argv[13]);
+    }
+    if (n == 0 || reps < 1 || (hugepage != 0 && hugepage != 1) || (warm != 0 && warm != 1)) {
+        fprintf(stderr, "bench_core: N must be >= 1, REPS >= 1, HUGEPAGE and WARM 0 or 1\n");
         return 2;
     }
     y = xmalloc(sizeof(double) * n);
@@ -511,6 +563,7 @@ static int loop(int argc, char **argv)
     z2 = xmalloc(sizeof(double) * n);
     t = xmalloc(sizeof(double) * (size_t)reps);
     tf = xmalloc(sizeof(double) * (size_t)reps);
+    vm = xmalloc(sizeof(*vm) * 2 * (size_t)reps);
     fp = fopen(path, "rb");
     if (!fp) {
         fprintf(stderr, "bench_core: cannot open '%s'\n", path);
@@ -526,17 +579,30 @@ static int loop(int argc, char **argv)
     memset(z2, 0, sizeof(double) * n);
     make_state_f64(&st, &cfg);
     for (r = 0; r < reps; ++r) {
+        double t0, *fresh;
+        for (i = 0; i < 2 * warm; ++i) {
+            double *w = fresh_alloc(sizeof(double) * 2 * n, hugepage);
+            if (!w) {
+                fprintf(stderr, "bench_core: out of memory (%zu samples)\n", n);
+                return 2;
+            }
+            memset(w, 0, sizeof(double) * 2 * n);
+            sum_fresh += w[n];
+            free(w);
+        }
         /* fresh outputs: the allocation and the first touch of their pages
          * are timed, as the Python call must allocate its outputs (one block
          * of 2 n values, like its (2, 1, n) array, allocated like numpy) */
-        double t0 = now_ns();
-        double *fresh = fresh_alloc(sizeof(double) * 2 * n);
+        vmstat_read(vm[2 * r]);
+        t0 = now_ns();
+        fresh = fresh_alloc(sizeof(double) * 2 * n, hugepage);
         if (!fresh) {
             fprintf(stderr, "bench_core: out of memory (%zu samples)\n", n);
             return 2;
         }
         run_process_f64(&st, y, fresh, fresh + n, n);
         tf[r] = (now_ns() - t0) / (double)n;
+        vmstat_read(vm[2 * r + 1]);
         sum_fresh += fresh[2 * n - 1];
         free(fresh);
         /* reused outputs, touched before */
@@ -547,11 +613,21 @@ static int loop(int argc, char **argv)
     for (k = 0; k < n; ++k)
         sum += z2[k];
     printf("{\"mode\": \"loop\", \"method\": \"%s\", \"n\": %zu, \"reps\": %d, \"flags\": \"%s\", "
-           "\"ns_per_sample\": ", cfg.name, n, reps, BENCH_C_FLAGS);
+           "\"hugepage_advice\": %d, \"warm_fresh\": %d, \"ns_per_sample\": ", cfg.name, n, reps,
+           BENCH_C_FLAGS, hugepage, warm);
     print_times(t, reps);
     printf(", \"ns_per_sample_fresh\": ");
     print_times(tf, reps);
-    printf(", \"sum_fresh\": %.17g", sum_fresh);
+    printf(", \"fresh_vmstat\": {");
+    for (i = 0; i < VM_N; ++i) {
+        printf("%s\"%s\": [", i ? ", " : "", VM_KEYS[i]);
+        for (r = 0; r < reps; ++r) {
+            const long long a = vm[2 * r][i], b = vm[2 * r + 1][i];
+            printf("%s%lld", r ? ", " : "", (a < 0 || b < 0) ? -1 : b - a);
+        }
+        printf("]");
+    }
+    printf("}, \"sum_fresh\": %.17g", sum_fresh);
     /* probes: the velocity at N_PROBES evenly spaced samples, printed with
      * 17 digits so that the caller can compare them bitwise */
     printf(", \"sum_velocity\": %.17g, \"probe_index\": [", sum);
@@ -561,7 +637,7 @@ static int loop(int argc, char **argv)
     for (k = 0; k < N_PROBES; ++k)
         printf("%s%.17g", k ? ", " : "", z2[k * (n - 1) / (N_PROBES - 1)]);
     printf("]}\n");
-    free(y); free(z1); free(z2); free(t); free(tf);
+    free(y); free(z1); free(z2); free(t); free(tf); free(vm);
     return 0;
 }
 
@@ -580,6 +656,6 @@ int main(int argc, char **argv)
     if (argc >= 2 && strcmp(argv[1], "loop") == 0)
         return loop(argc, argv);
     fprintf(stderr, "usage: bench_core suite [N REPS N_MEM] | bench_core loop METHOD FILE N REPS "
-                    "H LAMBDA1 LAMBDA2 MU ALPHA THETA\n");
+                    "H LAMBDA1 LAMBDA2 MU ALPHA THETA [HUGEPAGE WARM]\n");
     return 2;
 }

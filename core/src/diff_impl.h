@@ -10,6 +10,7 @@
 #include "implicit_impl.h"
 #include "semi_implicit_impl.h"
 #include "projector_impl.h"
+#include "group.h"
 
 static inline int HD_L(hd_positive)(HD_T x)
 {
@@ -75,6 +76,7 @@ hd_status HD_FN(diff, init)(HD_TYPE(diff) *state, const HD_TYPE(params) *params)
         s.k1 = s.k2 = 0;
     }
     HD_L(hd_fresh)(&s);
+    HD_L(hd_sd_bounds)(&s, s.p.h); /* SIHD-2's tests for the nominal period */
     *state = s;
     return HD_OK;
 }
@@ -100,31 +102,20 @@ hd_status HD_FN(diff, set_state)(HD_TYPE(diff) *state, HD_T z1, HD_T z2, HD_T ep
     return HD_OK;
 }
 
-#ifndef HD_ALWAYS_INLINE
-#if defined(__GNUC__) || defined(__clang__)
-#define HD_ALWAYS_INLINE static inline __attribute__((always_inline))
-#define HD_NOINLINE static __attribute__((noinline))
-#else
-#define HD_ALWAYS_INLINE static inline
-#define HD_NOINLINE static
-#endif
-#endif
-
 /* One accepted step of the method, with the saturation flag. `method` is a
  * compile-time constant in the block loops (the switch folds away there). */
 HD_ALWAYS_INLINE void HD_L(hd_kernel)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
-                                      HD_T h, int sat, const HD_L(hd_pre) *pre,
-                                      HD_L(hd_next) *o)
+                                      HD_T h, int sat, HD_L(hd_next) *o)
 {
     switch (method) {
-    case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, pre, o); break;
+    case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, o); break;
     case HD_METHOD_IMPLICIT: HD_L(hd_k_implicit)(s, y, h, sat, o); break;
     case HD_METHOD_SIDES: HD_L(hd_k_sides)(s, y, h, sat, o); break;
     case HD_METHOD_SIDL: HD_L(hd_k_sidl)(s, y, h, sat, o); break;
     case HD_METHOD_SIDP:
     case HD_METHOD_SIDMP:
     case HD_METHOD_SIHD1:
-    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, pre, o); break;
+    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, o); break;
     case HD_METHOD_BD:
     default: HD_L(hd_k_bd)(s, y, h, sat, o); break;
     }
@@ -189,9 +180,12 @@ HD_NOINLINE hd_status HD_L(hd_step_full)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int
     } else {
         h = s->gap == 0 ? h_k : h_k + s->gap;
     }
-    HD_L(hd_kernel)(method, s, y, h, 0, 0, &n);
+    HD_L(hd_sd_for)(s, method, h);
+    HD_L(hd_kernel)(method, s, y, h, 0, &n);
     if (!(isfinite(n.z1) && isfinite(n.z2) && isfinite(n.eps))) {
-        HD_L(hd_kernel)(method, s, y, HD_L(hd_clamp)(h), 1, 0, &n);
+        h = HD_L(hd_clamp)(h);
+        HD_L(hd_sd_for)(s, method, h);
+        HD_L(hd_kernel)(method, s, y, h, 1, &n);
         s->diag.saturated++;
     }
     HD_L(hd_commit)(s, &n, z1_out, z2_out);
@@ -200,10 +194,9 @@ HD_NOINLINE hd_status HD_L(hd_step_full)(HD_TYPE(diff) *s, HD_T y, HD_T h_k, int
 
 /* One sample: the hot path (a started state with no pending gap, a finite
  * sample and period, a finite result: the plain recursion, one compare per
- * value) or else the full rule. pre: NULL or what the step would compute
- * first (hd_pre; E2D and the projectors). */
+ * value) or else the full rule. */
 HD_ALWAYS_INLINE hd_status HD_L(hd_step)(HD_TYPE(diff) *s, hd_method method, HD_T y,
-                                         HD_T h_k, int dt, const HD_L(hd_pre) *pre, HD_T *z1_out,
+                                         HD_T h_k, int dt, HD_T *z1_out,
                                          HD_T *z2_out)
 {
     if (s->started & (s->gap == 0) & (HD_FABS(y) <= HD_TMAX) &
@@ -213,7 +206,8 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_step)(HD_TYPE(diff) *s, hd_method method, HD_
          * so), and gap is already 0; neither is checked nor written again. */
         const int has_eps = method == HD_METHOD_SIDL;
         HD_L(hd_next) n;
-        HD_L(hd_kernel)(method, s, y, h_k, 0, pre, &n);
+        HD_L(hd_sd_for)(s, method, h_k);
+        HD_L(hd_kernel)(method, s, y, h_k, 0, &n);
         if ((HD_FABS(n.z1) <= HD_TMAX) & (HD_FABS(n.z2) <= HD_TMAX) &
             (!has_eps || HD_FABS(n.eps) <= HD_TMAX)) {
             s->z1 = n.z1;
@@ -276,13 +270,106 @@ static hd_status HD_L(hd_bd_block)(HD_TYPE(diff) *s, const HD_T *y, ptrdiff_t ys
     return last;
 }
 
-/* Channels whose powers are computed together (hd_run, hd_vpow_n). */
-#ifndef HD_GROUP
-#define HD_GROUP HD_VPOW_N
-#endif
-#if HD_GROUP != HD_VPOW_N
-#error "HD_GROUP must equal HD_VPOW_N (hd_vpow.h)"
-#endif
+/* The methods with one power per step and no root solve: the group loop. */
+static inline int HD_L(hd_grouped)(hd_method m)
+{
+    return m == HD_METHOD_E2D || hd_method_has_projector(m);
+}
+
+/* Lanes <- states (lanes past the group's m channels repeat channel 0). */
+static void HD_L(hd_lanes_load)(HD_L(hd_lanes) *L, HD_TYPE(diff) *st, size_t m,
+                                hd_method method, ptrdiff_t ycs)
+{
+    size_t c;
+    for (c = 0; c < HD_GROUP; ++c) {
+        HD_TYPE(diff) *s = &st[c < m ? c : 0];
+        L->z1[c] = s->z1;
+        L->z2[c] = s->z2;
+        L->hv[c] = s->p.h;
+        L->k1[c] = s->k1;
+        L->k2[c] = s->k2;
+        L->om[c] = HD_C(1.0) - s->p.theta;
+        L->al[c] = s->p.alpha;
+        L->g21[c] = hd_method_has_projector(method) ? HD_L(hd_g21)(s) : HD_C(0.0);
+        HD_L(hd_sd_for)(s, method, s->p.h); /* SIHD-2: the bounds of p.h */
+        L->b1[c] = s->sd_b1;
+        L->b2[c] = s->sd_b2;
+        L->sd[c] = L->sd2[c] = 0;
+        L->yo[c] = (ptrdiff_t)(c < m ? c : 0) * ycs;
+    }
+    L->hb = HD_C(0.0);
+}
+
+/* States <- lanes: the estimates, and the counters of the `steps` samples
+ * stepped by the lanes since the last store. */
+static void HD_L(hd_lanes_store)(HD_L(hd_lanes) *L, HD_TYPE(diff) *st, size_t m, size_t steps)
+{
+    size_t c;
+    for (c = 0; c < m; ++c) {
+        HD_TYPE(diff) *s = &st[c];
+        s->z1 = L->z1[c];
+        s->z2 = L->z2[c];
+        s->diag.steps += steps;
+        s->diag.inside_sd += L->sd[c];
+        s->diag.inside_sd2 += L->sd2[c];
+        L->sd[c] = L->sd2[c] = 0;
+    }
+}
+
+/*
+ * The time loop of one group of m <= HD_GROUP channels of a grouped method
+ * side by side (group.h): the lanes step every sample that is the plain case
+ * for all of them (hd_group_steps_*, vectorised over the lanes); any other
+ * sample (a channel not started or with a pending gap, a non-finite sample,
+ * a bad period, a non-finite result) is stepped by each channel's own
+ * hd_step from the states written back (the full rule, with the saturating
+ * redo), and the lanes are reloaded. The lanes compute what the one-channel
+ * step computes, so every value and counter is the one of one process call
+ * per channel. gl, glk: the group's last rejection and its sample.
+ */
+static void HD_L(hd_run_group)(HD_TYPE(diff) *st, size_t m, hd_method method, int dt,
+                               const HD_T *y, ptrdiff_t ycs, ptrdiff_t yts, const HD_T *hk,
+                               HD_T *z1o, HD_T *z2o, ptrdiff_t ocs, ptrdiff_t ots, size_t n,
+                               hd_status *gl, size_t *glk)
+{
+    HD_L(hd_lanes) L;
+    size_t k = 0, c;
+    HD_L(hd_lanes_load)(&L, st, m, method, ycs);
+    while (k < n) {
+        int ready = 1;
+        for (c = 0; c < m; ++c)
+            ready &= st[c].started & (st[c].gap == 0);
+        if (ready) {
+            const ptrdiff_t ok = (ptrdiff_t)k * ots;
+            size_t done = HD_L(hd_group_steps)(method, dt, &L, y + (ptrdiff_t)k * yts, yts,
+                                               dt ? hk + k : hk, z1o ? z1o + ok : z1o,
+                                               z2o ? z2o + ok : z2o, ocs, ots, m, n - k);
+            HD_L(hd_lanes_store)(&L, st, m, done);
+            k += done;
+            if (k == n)
+                break;
+        }
+        /* sample k is not the plain case for every channel: each one's own
+         * step (from the states, up to date), then the lanes reloaded */
+        for (c = 0; c < m; ++c) {
+            const ptrdiff_t o = (ptrdiff_t)c * ocs + (ptrdiff_t)k * ots;
+            HD_TYPE(diff) *s = &st[c];
+            HD_T v1, v2;
+            hd_status r = HD_L(hd_step)(s, method, y[(ptrdiff_t)c * ycs + (ptrdiff_t)k * yts],
+                                        dt ? hk[k] : s->p.h, dt, &v1, &v2);
+            if (r != HD_OK) {
+                *gl = r;
+                *glk = k;
+            }
+            if (z1o)
+                z1o[o] = v1;
+            if (z2o)
+                z2o[o] = v2;
+        }
+        HD_L(hd_lanes_load)(&L, st, m, method, ycs);
+        ++k;
+    }
+}
 
 /* The block loop over channels side by side: time outer, channel inner, so
  * that the independent recursions of the channels overlap. Sample k of
@@ -294,72 +381,37 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
                                         const HD_T *hk, HD_T *z1, HD_T *z2, ptrdiff_t ocs,
                                         ptrdiff_t ots, size_t n)
 {
-    /* E2D and the projectors need one power of e = y - z1 per step: with
-     * several channels, the powers of a group of channels are computed first,
-     * in a row, so that they overlap in the processor (a power is a long
-     * dependent computation; the rest of a step would otherwise fill the
-     * window between two of them); the projectors' gain ratio is computed
-     * once per group. Each step then takes them (the values it would compute
-     * itself). The groups are independent, so each runs its whole time loop
-     * in turn. */
-    const int prepow = nc > 1 && (method == HD_METHOD_E2D || method == HD_METHOD_SIDP ||
-                                  method == HD_METHOD_SIDMP || method == HD_METHOD_SIHD1 ||
-                                  method == HD_METHOD_SIHD2);
+    /* Several channels of a grouped method: groups of HD_GROUP channels in
+     * the group loop. The groups are independent, so each runs its whole
+     * time loop in turn. */
+    const int grouped = nc > 1 && HD_L(hd_grouped)(method);
     hd_status last = HD_OK; /* last rejection in time, then channel, order */
     size_t last_k = 0, k, c, g;
     for (g = 0; g < nc; g += HD_GROUP) {
         const size_t ge = nc - g < HD_GROUP ? nc : g + HD_GROUP;
         hd_status gl = HD_OK; /* last rejection of this group, at sample glk */
         size_t glk = 0;
-        HD_L(hd_pre) pre[HD_GROUP];
-#if HD_VPOW_VEC
-        /* the group's |e| and alpha, padded with (1, 1) past its last channel
-         * so that HD_VPOW_GROUP always runs its constant trip count */
-        HD_T ax[HD_GROUP], al[HD_GROUP], ia[HD_GROUP];
-        if (prepow)
-            for (c = 0; c < HD_GROUP; ++c) {
-                ax[c] = al[c] = HD_C(1.0);
-                if (g + c < ge)
-                    al[c] = st[g + c].p.alpha;
-            }
-#endif
-        if (prepow)
-            for (c = g; c < ge; ++c)
-                pre[c - g].g21 = hd_method_has_projector(method) ? HD_L(hd_g21)(&st[c]) : 0;
-        for (k = 0; k < n; ++k) {
-            const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
-#if HD_VPOW_VEC
-            if (prepow) {
-                /* the powers hd_ipow would give, for the whole group at once
-                 * (vectorised) */
-                for (c = g; c < ge; ++c)
-                    ax[c - g] = HD_FABS(y[yk + (ptrdiff_t)c * ycs] - st[c].z1);
-                HD_VPOW_GROUP(ax, al, ia);
-                for (c = g; c < ge; ++c)
-                    pre[c - g].ia = ia[c - g];
-            }
-#else
-            /* libm's power (float): the group's powers in a row, so that
-             * they overlap */
-            if (prepow)
-                for (c = g; c < ge; ++c)
-                    pre[c - g].ia = HD_L(hd_ipow)(y[yk + (ptrdiff_t)c * ycs] - st[c].z1,
-                                                  st[c].p.alpha);
-#endif
-            for (c = g; c < ge; ++c) {
-                HD_T v1, v2;
-                HD_TYPE(diff) *s = &st[c];
-                hd_status r = HD_L(hd_step)(s, method, y[yk + (ptrdiff_t)c * ycs],
-                                            dt ? hk[k] : s->p.h, dt, prepow ? &pre[c - g] : 0,
-                                            &v1, &v2);
-                if (r != HD_OK) {
-                    gl = r;
-                    glk = k;
+        if (grouped) {
+            const ptrdiff_t oc = (ptrdiff_t)g * ocs;
+            HD_L(hd_run_group)(st + g, ge - g, method, dt, y + (ptrdiff_t)g * ycs, ycs, yts, hk,
+                               z1 ? z1 + oc : z1, z2 ? z2 + oc : z2, ocs, ots, n, &gl, &glk);
+        } else {
+            for (k = 0; k < n; ++k) {
+                const ptrdiff_t yk = (ptrdiff_t)k * yts, ok = (ptrdiff_t)k * ots;
+                for (c = g; c < ge; ++c) {
+                    HD_T v1, v2;
+                    HD_TYPE(diff) *s = &st[c];
+                    hd_status r = HD_L(hd_step)(s, method, y[yk + (ptrdiff_t)c * ycs],
+                                                dt ? hk[k] : s->p.h, dt, &v1, &v2);
+                    if (r != HD_OK) {
+                        gl = r;
+                        glk = k;
+                    }
+                    if (z1)
+                        z1[ok + (ptrdiff_t)c * ocs] = v1;
+                    if (z2)
+                        z2[ok + (ptrdiff_t)c * ocs] = v2;
                 }
-                if (z1)
-                    z1[ok + (ptrdiff_t)c * ocs] = v1;
-                if (z2)
-                    z2[ok + (ptrdiff_t)c * ocs] = v2;
             }
         }
         /* a later group has the later channels: it wins a tie on the sample */
@@ -457,7 +509,7 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_step_api)(HD_TYPE(diff) *s, HD_T y, HD_T h_k,
                                              HD_T *z1_out, HD_T *z2_out)
 {
     HD_T v1, v2;
-    hd_status st = HD_L(hd_step)(s, s->p.method, y, h_k, dt, 0, &v1, &v2);
+    hd_status st = HD_L(hd_step)(s, s->p.method, y, h_k, dt, &v1, &v2);
     if (z1_out)
         *z1_out = v1;
     if (z2_out)

@@ -15,15 +15,27 @@ static inline void HD_L(hd_k_bd)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat
 }
 
 /* Explicit Euler, [P] eq. 3, [M] eq. 17 (old z2 in z1+):
- *   z1+ = z1 + h (z2 + k1 |e|^a sign e),  z2+ = z2 + h k2 |e|^(2a-1) sign e.
- * pre: NULL or the power computed beforehand (hd_pre). */
-static inline void HD_L(hd_k_e2d)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
-                                  const HD_L(hd_pre) *pre, HD_L(hd_next) *o)
+ *   z1+ = z1 + h (z2 + k1 |e|^a sign e),  z2+ = z2 + h k2 |e|^(2a-1) sign e,
+ * on plain values: the one-channel step and the group loop over channels
+ * (hd_run_group, vectorised by the compiler) run this same code.
+ * pre_ia: NULL or hd_ipow(e, alpha) computed beforehand. */
+HD_ALWAYS_INLINE void HD_L(hd_lane_e2d)(int vec, int sat, HD_T z1, HD_T z2, HD_T y, HD_T h, HD_T k1,
+                                        HD_T k2, HD_T alpha, const HD_T *pre_ia, HD_T *nz1,
+                                        HD_T *nz2)
 {
-    HD_T e = HD_SAT(y - s->z1), ia, ea, eb;
-    HD_L(hd_powers)(e, s->p.alpha, pre ? &pre->ia : 0, &ia, &ea, &eb);
-    o->z1 = HD_SAT(s->z1 + HD_SAT(h * HD_SAT(s->z2 + HD_SAT(s->k1 * ea))));
-    o->z2 = HD_SAT(s->z2 + HD_SAT(HD_SAT(h * s->k2) * eb));
+    const HD_T e = HD_SAT(y - z1);
+    const HD_T ia = pre_ia ? *pre_ia : HD_L(hd_ipow)(e, alpha);
+    HD_T ea, eb;
+    HD_L(hd_powers_of)(vec, e, alpha, ia, &ea, &eb);
+    *nz1 = HD_SAT(z1 + HD_SAT(h * HD_SAT(z2 + HD_SAT(k1 * ea))));
+    *nz2 = HD_SAT(z2 + HD_SAT(HD_SAT(h * k2) * eb));
+}
+
+static inline void HD_L(hd_k_e2d)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
+                                  HD_L(hd_next) *o)
+{
+    HD_L(hd_lane_e2d)(0, sat, s->z1, s->z2, y, h, s->k1, s->k2, s->p.alpha, 0, &o->z1,
+                      &o->z2);
     o->eps = s->eps;
     o->in1 = o->in2 = 0;
 }

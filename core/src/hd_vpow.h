@@ -4,7 +4,7 @@
  * Notation: |e|^a, |e|^(2a-1) and the projector's |e|^(q(1-a)) all follow
  * from it, kernel_common_impl.h), as exp((alpha-1) log|x|) with our own
  * branch-free log and exp, so that a plain loop over a group of channels
- * vectorises (hd_vpow_n). One function for every path (single- and
+ * vectorises (the group loop, group_impl.h). One function for every path (single- and
  * multi-channel, fast and saturated): the results do not depend on which
  * path ran. Only IEEE double operations in a fixed order, integer bit
  * manipulation through memcpy (C99), no libm call, no table.
@@ -135,15 +135,18 @@ HD_VP_INLINE double hd_vpow1(double ax, double alpha)
     return e * sf + add;
 }
 
-/* Group size of hd_vpow_n (a multiple of every vector width). */
-#define HD_VPOW_N 8
-
-/* ia[i] = hd_vpow1(ax[i], alpha[i]) for the HD_VPOW_N entries (vpow.c): a
- * plain loop with a constant trip count, vectorised by the compiler, alone
- * in its translation unit so that nothing around it stops that (same
- * operations in the same order in each lane, hence the same bits as
- * hd_vpow1). */
-void hd_vpow_n(const double *restrict ax, const double *restrict alpha, double *restrict ia);
+/* HD_VP_CLONES, on a function: on x86-64 with GCC (ELF, ifunc), a copy for
+ * AVX-512 and one for AVX2 (8 or 4 doubles per vector instead of SSE2's 2),
+ * chosen at load time for the CPU (hd_group_steps_*, group.c): same operations (no FMA contraction in ISO C mode), so the same bits.
+ * Not with Clang (before version 16 a call from another file does not reach
+ * its clones) nor elsewhere: the baseline copy only. Define
+ * HD_VPOW_NO_CLONES to build the baseline copy only. */
+#if defined(__x86_64__) && defined(__ELF__) && !defined(HD_VPOW_NO_CLONES) && \
+    defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 6
+#define HD_VP_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define HD_VP_CLONES
+#endif
 
 /* The float flavour keeps libm's powf: a float version of the method above
  * (computed in double, series cut to float accuracy, within 1 float ulp of

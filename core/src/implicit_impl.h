@@ -46,7 +46,7 @@ static inline void HD_L(hd_k_implicit)(const HD_TYPE(diff) *s, HD_T y, HD_T h, i
         }
         ep = sb * r;
     }
-    HD_L(hd_powers)(ep, alpha, 0, &ia, &xa, &xb);
+    HD_L(hd_powers)(ep, alpha, &ia, &xa, &xb);
     o->z1 = HD_SAT(y - ep);
     o->z2 = HD_SAT(s->z2 + HD_SAT(hk2 * xb));
 }

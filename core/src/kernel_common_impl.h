@@ -10,7 +10,17 @@
  * inf / inf can arise, so the saturated step cannot produce NaN.
  */
 
-#include "hd_vpow.h" /* hd_vpow1, hd_vpow_n: the power of hd_ipow */
+#include "hd_vpow.h" /* hd_vpow1, hd_lpowf1: the power of hd_ipow */
+
+#ifndef HD_ALWAYS_INLINE
+#if defined(__GNUC__) || defined(__clang__)
+#define HD_ALWAYS_INLINE static inline __attribute__((always_inline))
+#define HD_NOINLINE static __attribute__((noinline))
+#else
+#define HD_ALWAYS_INLINE static inline
+#define HD_NOINLINE static
+#endif
+#endif
 
 /* The result of one accepted step. */
 typedef struct HD_L(hd_next) {
@@ -45,13 +55,6 @@ static inline HD_T HD_L(hd_sign)(HD_T x)
  * and xb are finite: |x| >= the smallest subnormal and alpha - 1 >= -1/2 give
  * ia < 2^538.
  */
-/* What the multi-channel loop computes for a step beforehand (hd_run): the
- * power ia = hd_ipow(e, alpha) and, for the projectors, the gain ratio g21 =
- * (1-theta) k2 / k1, each exactly as the kernel would compute it. */
-typedef struct HD_L(hd_pre) {
-    HD_T ia, g21;
-} HD_L(hd_pre);
-
 /* (1-theta) k2 / k1 of a projector state (not saturated: the fast path). */
 static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
 {
@@ -59,33 +62,63 @@ static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
 }
 
 /* ia = |x|^(alpha-1) alone (the one power of hd_powers), by hd_vpow1
- * (hd_vpow.h: exp/log of our own in double, libm's powf in float);
- * the multi-channel loop computes it for a group of channels with
- * HD_VPOW_GROUP, a vectorised loop giving the same bits, and hands
- * it to the step (hd_powers with pre). */
+ * (hd_vpow.h: exp/log of our own in double, libm's powf in float); the
+ * group loop (group_impl.h) computes the same function lane by lane,
+ * vectorised, and hands it to the step (pre_ia of the lanes). */
 static inline HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
 {
     return HD_VPOW1(HD_FABS(x), alpha);
 }
 
-/* pre: NULL, or hd_ipow(x, alpha) computed beforehand (same value). */
-static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, const HD_T *pre, HD_T *ia, HD_T *xa,
-                                   HD_T *xb)
+/* c ? a : b on the bits, with integer operations only. The group loop
+ * (hd_run_group, vec = 1) selects this way: a select between two computed
+ * floating-point values is otherwise if-converted only without
+ * -ftrapping-math (GCC keeps the branch, and the loop stays scalar). Exact:
+ * the same value as the ternary. */
+static inline HD_T HD_L(hd_bitsel)(int c, HD_T a, HD_T b)
 {
-    *ia = pre ? *pre : HD_L(hd_ipow)(x, alpha);
-    if (alpha == HD_C(1.0)) {
-        *xa = x;
-        *xb = x;
-    } else if (x == 0) {
-        *xa = 0;
-        *xb = 0;
-    } else if (alpha == HD_C(0.5)) {
-        *xa = x * *ia;
-        *xb = HD_L(hd_sign)(x);
+    const HD_UT m = (HD_UT)0 - (HD_UT)(c != 0);
+    HD_UT ua, ub;
+    memcpy(&ua, &a, sizeof a);
+    memcpy(&ub, &b, sizeof b);
+    ua = (ua & m) | (ub & ~m);
+    memcpy(&a, &ua, sizeof a);
+    return a;
+}
+
+/* The select of a kernel: a branch or cmov in the one-channel step, the bit
+ * select in the group loop (vec, a constant at every call). */
+#define HD_SEL(c, a, b) (vec ? HD_L(hd_bitsel)((c), (a), (b)) : ((c) ? (a) : (b)))
+
+/* xa and xb from x and ia = hd_ipow(x, alpha) (see above). The group loop
+ * (vec = 1) computes every candidate and bit-selects; the one-channel step
+ * (vec = 0) branches on the same conditions (predictable there: alpha is
+ * fixed and x = 0 is rare), which keeps the selects off the recursion's
+ * critical path. Both give the same values. */
+static inline void HD_L(hd_powers_of)(int vec, HD_T x, HD_T alpha, HD_T ia, HD_T *xa,
+                                      HD_T *xb)
+{
+    const int one = alpha == HD_C(1.0), zero = x == 0, half = alpha == HD_C(0.5);
+    if (vec) {
+        const HD_T pa = x * ia, pb = pa * ia;
+        const HD_T sg = HD_SEL(x > 0, HD_C(1.0), HD_SEL(x < 0, HD_C(-1.0), HD_C(0.0)));
+        *xa = HD_SEL(one, x, HD_SEL(zero, HD_C(0.0), pa));
+        *xb = HD_SEL(one, x, HD_SEL(zero, HD_C(0.0), HD_SEL(half, sg, pb)));
+    } else if (one) {
+        *xa = *xb = x;
+    } else if (zero) {
+        *xa = *xb = 0;
     } else {
-        *xa = x * *ia;
-        *xb = *xa * *ia;
+        *xa = x * ia;
+        *xb = half ? HD_L(hd_sign)(x) : *xa * ia;
     }
+}
+
+/* All three from x (the implicit scheme's e+). */
+static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *ia, HD_T *xa, HD_T *xb)
+{
+    *ia = HD_L(hd_ipow)(x, alpha);
+    HD_L(hd_powers_of)(0, x, alpha, *ia, xa, xb);
 }
 
 /* Positive root s of s^2 + p s - c = 0 (p >= 0, c > 0), written without the
@@ -125,7 +158,7 @@ static inline HD_T HD_L(hd_quad_root)(HD_T p, HD_T c, int sat)
  * number, where r itself is not representable to relative precision: the
  * callers then use the limit r -> 0 of the equation.
  */
-static HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
+static inline HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
 {
     const HD_T tol = HD_C(4.0) * HD_TEPS;
     const HD_T beta = HD_C(2.0) * alpha - HD_C(1.0);

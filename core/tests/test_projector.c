@@ -147,11 +147,54 @@ static void test_lockup(void)
     }
 }
 
+/* SIHD-2 decides inside SD / SD' on bounds of |e| (projector_impl.h,
+ * hd_sd_bounds_of): the same decision as methods.md's (1-theta)|e|^(q(1-a))
+ * < l_q, computed here with pow, for every error not within BOUND_MARGIN
+ * (relative, in the power) of the boundary; also at e = 0, at alpha = 1, and
+ * with step_dt periods (the bounds follow h). One step from set_state each. */
+#define BOUND_MARGIN 1e-9 /* far above both sides' rounding (a few 1e-14) */
+static void test_sihd2_bounds(void)
+{
+    int t, checked = 0, bad = 0;
+    for (t = 0; t < 20000; ++t) {
+        const double alpha = t % 10 == 0 ? 1.0 : (t % 10 == 1 ? 0.5 : 0.5 + 0.5 * hd_uniform());
+        const double theta = hd_uniform() < 0.3 ? 0.0 : 0.99 * hd_uniform();
+        const double h = pow(10.0, -4.0 + 3.0 * hd_uniform());
+        const double hk = t % 2 ? h : h * (0.5 + hd_uniform()); /* step_dt period */
+        const double l1 = pow(10.0, 6.0 * hd_uniform()), l2 = pow(10.0, 8.0 * hd_uniform());
+        const double e = t % 7 == 0 ? 0.0 : (hd_uniform() - 0.5) * pow(10.0, -9.0 + 9.0 * hd_uniform());
+        const double om = 1.0 - theta, ae = fabs(e);
+        hd_params_f64 p = hd_p64(HD_METHOD_SIHD2, h, l1, l2, 1.0, alpha, theta);
+        hd_diff_f64 d;
+        double r1, r2;
+        int in1, in2;
+        hd_diff_f64_init(&d, &p);
+        hd_diff_f64_set_state(&d, 0.0, 1.0, 0.0); /* z1 = 0: the step sees e exactly */
+        if (t % 2)
+            hd_diff_f64_step(&d, e, NULL, NULL);
+        else
+            hd_diff_f64_step_dt(&d, e, hk, NULL, NULL);
+        /* the reference predicate: (1-theta) |e|^(q(1-a)) < k_q hk^q */
+        r1 = om * pow(ae, 1.0 - alpha) / (l1 * hk);
+        r2 = om * pow(ae, 2.0 * (1.0 - alpha)) / (l2 * hk * hk);
+        in1 = r1 < 1.0;
+        in2 = r2 < 1.0;
+        if ((fabs(r1 - 1.0) > BOUND_MARGIN || ae == 0) && (fabs(r2 - 1.0) > BOUND_MARGIN || ae == 0)) {
+            /* e = 0: inside for alpha < 1 (|0|^p = 0 < l_q), as the ia form */
+            ++checked;
+            bad += (int)d.diag.inside_sd != in1 || (int)d.diag.inside_sd2 != (in1 && in2);
+        }
+    }
+    CHECK(bad == 0, "sihd2 bounds: %d of %d decisions differ from the reference", bad, checked);
+    CHECK(checked > 15000, "sihd2 bounds: only %d cases checked", checked);
+}
+
 int main(void)
 {
     test_against_transcription();
     test_sihd2_backward_difference();
     test_flag();
     test_lockup();
+    test_sihd2_bounds();
     return hd_test_done("test_projector");
 }

@@ -1,8 +1,8 @@
 /* The power of the core, hd_vpow.h: |x|^(alpha-1) by our own exp/log
  * (double). Against libm's pow over a dense log-spaced sweep of x over the
  * whole positive range (subnormals to the largest value) and alpha over
- * [0.5, 1]; the special inputs; the group (vectorised) call bitwise equal to
- * the one-value call; the float flavour still libm's powf. Prints the
+ * [0.5, 1]; the special inputs; the group loop (vectorised) bitwise equal to
+ * the one-channel step; the float flavour still libm's powf. Prints the
  * largest error measured. */
 #include "hd_test.h"
 #include "hd_vpow.h"
@@ -129,31 +129,54 @@ static void check_specials(void)
     CHECK(fabs(hd_vpow1(2.0, 0.5) * sqrt(2.0) - 1.0) <= VPOW_TOL64, "1/sqrt(2)");
 }
 
-/* The group calls (vectorised, possibly another instruction set chosen at
- * load time) give bitwise the one-value results, specials included. */
+/* The group loop (group_impl.h: the power lane by lane, vectorised, possibly
+ * another instruction set chosen at load time) gives bitwise the one-channel
+ * results, through the public API: 8 E2D channels over samples whose errors
+ * hit the power's special inputs (e = 0 from repeated samples, subnormal and
+ * huge errors, alpha = 1 and 0.5), process_multi against one process call
+ * per channel. */
+#define GROUP_N 4000
 static void check_group_bitwise(void)
 {
-    int t, i;
-    for (t = 0; t < 20000; ++t) {
-        double x[HD_VPOW_N], a[HD_VPOW_N], g[HD_VPOW_N];
-        for (i = 0; i < HD_VPOW_N; ++i) {
-            const double u = hd_uniform();
-            if (u < 0.05)
-                x[i] = 0.0;
-            else if (u < 0.08)
-                x[i] = HUGE_VAL;
-            else if (u < 0.1)
-                x[i] = DENORM_MIN64 * (1.0 + 1e6 * hd_uniform());
-            else
-                x[i] = ldexp(0.5 + 0.5 * hd_uniform(), (int)(hd_uniform() * 2098.0) - 1073);
-            a[i] = hd_uniform() < 0.1 ? 1.0 : (hd_uniform() < 0.1 ? 0.5 : 0.5 + 0.5 * hd_uniform());
-        }
-        hd_vpow_n(x, a, g);
-        for (i = 0; i < HD_VPOW_N; ++i) {
-            CHECK(hd_same64(g[i], hd_vpow1(x[i], a[i])), "group lane %d: x = %.17g, alpha = %.17g",
-                  i, x[i], a[i]);
-        }
+    static double y[8 * GROUP_N], a1[8 * GROUP_N], a2[8 * GROUP_N], b1[GROUP_N], b2[GROUP_N];
+    hd_diff_f64 multi[8], one;
+    int c, k, bad = 0;
+    for (c = 0; c < 8; ++c) {
+        const double al = c == 0 ? 1.0 : (c == 1 ? 0.5 : 0.5 + 0.5 * hd_uniform());
+        hd_params_f64 p = hd_p64(HD_METHOD_E2D, 1e-3, 1.0 + 10 * hd_uniform(), 1.0, 1.0, al, 0.0);
+        CHECK(hd_diff_f64_init(&multi[c], &p) == HD_OK, "init");
     }
+    for (k = 0; k < GROUP_N; ++k)
+        for (c = 0; c < 8; ++c) {
+            const double u = hd_uniform();
+            double v;
+            if (u < 0.2 && k > 0)
+                v = y[(k - 1) * 8 + c]; /* repeated: e = 0 when z1 caught up */
+            else if (u < 0.3)
+                v = DENORM_MIN64 * (double)(int)(1 + 1000 * hd_uniform());
+            else if (u < 0.35)
+                v = hd_uniform() < 0.5 ? DBL_MAX : -DBL_MAX; /* e overflows: saturated steps */
+            else
+                v = ldexp(hd_uniform() - 0.5, (int)(hd_uniform() * 200.0) - 100);
+            y[k * 8 + c] = v;
+        }
+    hd_diff_f64_process_multi(multi, 8, y, 1, 8, a1, a2, 1, 8, GROUP_N);
+    for (c = 0; c < 8; ++c) {
+        int j;
+        one = multi[c];
+        CHECK(hd_diff_f64_init(&one, &one.p) == HD_OK, "init one");
+        for (k = 0; k < GROUP_N; ++k)
+            b1[k] = y[k * 8 + c];
+        hd_diff_f64_process(&one, b1, b1, b2, GROUP_N);
+        for (j = 0; j < GROUP_N; ++j)
+            bad += !hd_same64(a1[j * 8 + c], b1[j]) || !hd_same64(a2[j * 8 + c], b2[j]);
+        CHECK(one.diag.steps == multi[c].diag.steps &&
+                  one.diag.saturated == multi[c].diag.saturated,
+              "channel %d: counters differ", c);
+    }
+    /* alpha = 1 follows the +-DBL_MAX jumps: e overflows, the redo runs */
+    CHECK(multi[0].diag.saturated > 0, "channel 0: no saturated step tested");
+    CHECK(bad == 0, "group loop: %d values differ from one process call per channel", bad);
 }
 
 int main(void)

@@ -48,6 +48,10 @@ typedef struct HD_TYPE(diff) {
                           one, added to the next period                       */
     int started;       /* 0 until the first accepted sample or set_state      */
     hd_diag diag;      /* counters, see hd_diag                               */
+    HD_T sd_h;         /* SIHD-2: the period of sd_b1, sd_b2 (set by init,
+                          updated by the steps when the period changes)       */
+    HD_T sd_b1;        /* SIHD-2: inside SD  <=> |e| < sd_b1 for period sd_h  */
+    HD_T sd_b2;        /* SIHD-2: inside SD' <=> |e| < sd_b2 for period sd_h  */
 } HD_TYPE(diff);
 
 /* Validates *params and sets *state to a fresh, not yet started state.

@@ -158,18 +158,25 @@ def _python(res):
                    "(`hd_diff_f64_process`, one subprocess per repetition, alternated with the "
                    "Python call) on the same array. The Python figure includes allocating its "
                    "outputs, so the fair C figure is the one with *fresh* outputs: allocated "
-                   "(like numpy: 2 MiB-aligned with the huge-page advice from 4 MiB on) and "
-                   "first touched inside the timed region. The *reused* figure (outputs touched "
-                   "before) is the kernel alone. Velocities compared bitwise at 8 probe points. "
+                   "like numpy (malloc, then the huge-page advice from the next page on when "
+                   "numpy gives it) and first touched inside the timed region, each side after "
+                   "two same-size allocate/touch/free rounds. The *reused* figure (outputs "
+                   "touched before) is the kernel alone; its Python counterpart is "
+                   "`differentiate(..., out=(z1, z2))` into touched buffers. Velocities compared "
+                   "bitwise at 8 probe points. "
                    "(SIHD-2 over 10^8 samples: `python -m bench --large`.)\n\n")
         rows = [[b["method"], f"{b['n']:.0e}",
                  fmt(b["c_fresh_ns_per_sample"]) if "c_fresh_ns_per_sample" in b else "–",
                  fmt(b["c_ns_per_sample"]), fmt(b["python_ns_per_sample"]),
                  fmt(b["ratio_python_over_c_fresh"]) if "ratio_python_over_c_fresh" in b else "–",
-                 fmt(b["ratio_python_over_c"]), "yes" if b["outputs_equal_at_probes"] else "**no**"]
+                 fmt(b["ratio_python_over_c"]),
+                 fmt(b["python_out_ns_per_sample"]) if "python_out_ns_per_sample" in b else "–",
+                 fmt(b["ratio_python_out_over_c"]) if "ratio_python_out_over_c" in b else "–",
+                 "yes" if b["outputs_equal_at_probes"] else "**no**"]
                 for b in res["batch"]]
         out.append(_table(["method", "n", "C fresh ns/sample", "C reused ns/sample",
                            "Python ns/sample", "Python / C fresh", "Python / C reused",
+                           "Python out= ns/sample", "Python out= / C reused",
                            "same outputs"], rows))
     if res.get("streaming"):
         c_step = {}

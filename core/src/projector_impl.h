@@ -91,7 +91,10 @@ HD_ALWAYS_INLINE void HD_L(hd_lane_projector)(hd_method method, int vec, int sat
     HD_T ia, ea, eb, o1, o2, dz1, dz2;
     int in1, in2;
     if (method == HD_METHOD_SIHD2) {
-        const HD_T a2 = HD_SAT(a1 / h); /* h k2 |e|^(2a-1) N_2 inside SD' */
+        /* h k2 |e|^(2a-1) N_2 inside SD': (1-theta) e / h, as e times
+         * (1-theta)/h, which does not depend on the state: the division is
+         * off the recursion's critical path (a few ulps from (om e) / h) */
+        const HD_T a2 = HD_SAT(e * HD_SAT(om / h));
         const HD_T ae = HD_FABS(e);
         in1 = ae < b1;
         in2 = ae < b2;

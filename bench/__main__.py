@@ -26,7 +26,8 @@ def _config(args) -> dict:
     if args.smoke:
         return {"c_n": 2048, "c_reps": 1, "c_n_mem": 1 << 16,
                 "batch_cases": [("bd", 20000), ("sihd2", 20000)], "batch_reps": 1,
-                "stream_n": 2000, "stream_reps": 1, "pyloop_n": 300, "pyloop_reps": 1,
+                "batch_reps_large": 1,
+                "stream_n": 2000, "stream_reps": 1, "pyloop_n": [300], "pyloop_reps": 1,
                 "guard_n": 300, "peer_sizes": [500, 1000], "peer_reps": 1, "peer_budget": 1.0,
                 "accuracy_workers": 1}
     reps = args.reps or 7
@@ -34,8 +35,13 @@ def _config(args) -> dict:
     if args.large:
         cases.append(("sihd2", 10**8))
     return {"c_n": 131072, "c_reps": reps, "c_n_mem": 1 << 24,
-            "batch_cases": cases, "batch_reps": 3 if reps <= 5 else 5,
-            "stream_n": 200000, "stream_reps": 5, "pyloop_n": 100000, "pyloop_reps": 3,
+            # batch: 11 repetitions up to 10^7 samples (a call is milliseconds there,
+            # and the cache state left by the other side moves single figures by
+            # +-25 %), 5 at 10^8 (seconds per call); the pure-Python loop at 10^5
+            # samples (call overhead not amortised) and at 10^6
+            "batch_cases": cases, "batch_reps": 5 if reps <= 5 else 11,
+            "batch_reps_large": 3 if reps <= 5 else 5,
+            "stream_n": 200000, "stream_reps": 5, "pyloop_n": [100000, 1000000], "pyloop_reps": 3,
             "guard_n": 5000, "peer_sizes": [1000, 10000, 100000, 1000000], "peer_reps": 3,
             "peer_budget": 8.0, "accuracy_workers": 2}
 
@@ -115,12 +121,19 @@ def main(argv=None) -> int:
             if "python" not in args.skip:
                 log("== Python: accuracy guard, batch vs C loop, streaming, pure-Python loop")
                 result["accuracy_guard"] = pyspeed.accuracy_guard(cfg["guard_n"], log=log)
-                result["batch"] = pyspeed.batch_vs_c(exe, cfg["batch_cases"], cfg["batch_reps"],
-                                                     tmp, log=log)
+                result["batch"] = []
+                for large in (False, True):
+                    part = [c for c in cfg["batch_cases"] if (c[1] >= 10**8) == large]
+                    if part:
+                        result["batch"] += pyspeed.batch_vs_c(
+                            exe, part, cfg["batch_reps_large" if large else "batch_reps"], tmp,
+                            log=log)
                 result["streaming"] = pyspeed.streaming(["bd", "sihd2"], cfg["stream_n"],
                                                         cfg["stream_reps"], log=log)
-                result["python_loop"] = pyspeed.python_loop(["bd", "sihd2"], cfg["pyloop_n"],
-                                                            cfg["pyloop_reps"], log=log)
+                result["python_loop"] = []
+                for n_loop in cfg["pyloop_n"]:
+                    result["python_loop"] += pyspeed.python_loop(["bd", "sihd2"], n_loop,
+                                                                 cfg["pyloop_reps"], log=log)
             if "peers" not in args.skip:
                 log("== Speed as n grows, on the same arrays")
                 result["scaling"] = peers.speed_scaling(cfg["peer_sizes"], cfg["peer_reps"],

@@ -203,7 +203,8 @@ def _python(res):
         out.append(_table(["method", "n", "Python loop ns/sample", "package ns/sample", "speed-up"], rows))
         big = {b["method"]: b for b in res.get("batch", []) if b["n"] == 10**6}
         per = [f"{p['method']} {num(_med(p['python_loop_ns_per_sample']) / _med(big[p['method']]['python_ns_per_sample']))}×"
-               for p in res["python_loop"] if "speedup" in p and p["method"] in big]
+               for p in res["python_loop"]
+               if "speedup" in p and p["method"] in big and p["n"] < 10**6]
         if per:
             out.append("\nPer sample against the batch call at 10^6 samples (call overhead "
                        "amortised): " + ", ".join(per) + ".\n")

@@ -9,19 +9,8 @@ import pytest
 
 homodiff = pytest.importorskip("homodiff")
 
-# The gains of test_api.py (every method bounded on this signal).
-H = 1.0 / 1024.0
-GAINS = {
-    "bd": {},
-    "e2d": dict(lambda1=20.0, lambda2=100.0, alpha=0.75),
-    "implicit": dict(lambda1=2e4, lambda2=1e4, alpha=0.81),
-    "sides": dict(lambda1=50.0, lambda2=400.0, alpha=0.5),
-    "sidl": dict(lambda1=1.5, lambda2=0.625, alpha=0.75),
-    "sidp": dict(lambda1=2e4, lambda2=1e4, alpha=0.81),
-    "sidmp": dict(lambda1=2e4, lambda2=1e4, alpha=0.81, theta=0.5),
-    "sihd1": dict(lambda1=2e4, lambda2=1e4, alpha=0.81, theta=0.9),
-    "sihd2": dict(lambda1=2e4, lambda2=1e4, alpha=0.81, theta=0.9),
-}
+from gains import GAINS, H  # noqa: E402  (tests/gains.py)
+
 ALL = list(GAINS)
 STAGES = [dict(method="sihd2", **GAINS["sihd2"]), dict(method="sidp", **GAINS["sidp"]),
           dict(method="bd")]

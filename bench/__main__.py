@@ -26,7 +26,7 @@ def _config(args) -> dict:
     if args.smoke:
         return {"c_n": 2048, "c_reps": 1, "c_n_mem": 1 << 16,
                 "batch_cases": [("bd", 20000), ("sihd2", 20000)], "batch_reps": 1,
-                "batch_reps_large": 1,
+                "batch_reps_large": 1, "batch_inner": 1, "batch_inner_large": 1,
                 "stream_n": 2000, "stream_reps": 1, "pyloop_n": [300], "pyloop_reps": 1,
                 "guard_n": 300, "peer_sizes": [500, 1000], "peer_reps": 1, "peer_budget": 1.0,
                 "accuracy_workers": 1}
@@ -41,6 +41,8 @@ def _config(args) -> dict:
             # samples (call overhead not amortised) and at 10^6
             "batch_cases": cases, "batch_reps": 5 if reps <= 5 else 11,
             "batch_reps_large": 3 if reps <= 5 else 5,
+            # reused outputs: 5 passes per repetition, the median (3 at 10^8)
+            "batch_inner": 5, "batch_inner_large": 3,
             "stream_n": 200000, "stream_reps": 5, "pyloop_n": [100000, 1000000], "pyloop_reps": 3,
             "guard_n": 5000, "peer_sizes": [1000, 10000, 100000, 1000000], "peer_reps": 3,
             "peer_budget": 8.0, "accuracy_workers": 2}
@@ -127,7 +129,7 @@ def main(argv=None) -> int:
                     if part:
                         result["batch"] += pyspeed.batch_vs_c(
                             exe, part, cfg["batch_reps_large" if large else "batch_reps"], tmp,
-                            log=log)
+                            log=log, inner=cfg["batch_inner_large" if large else "batch_inner"])
                 result["streaming"] = pyspeed.streaming(["bd", "sihd2"], cfg["stream_n"],
                                                         cfg["stream_reps"], log=log)
                 result["python_loop"] = []

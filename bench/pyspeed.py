@@ -93,7 +93,7 @@ def _warm_fresh(n: int) -> None:
 
 
 def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
-               log=print, warm: bool = True) -> list[dict]:
+               log=print, warm: bool = True, inner: int = 1) -> list[dict]:
     """For each (method, n): per repetition, the C loop (hd_diff_f64_process,
     one subprocess, one rep) then homodiff.differentiate on the same array,
     allocating its outputs, then with caller-owned outputs (``out=``).
@@ -103,7 +103,10 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
       pages for the first time; the C loop does the same (allocated like
       numpy, with numpy's huge-page advice, first touch timed);
     * reused: ``differentiate(..., out=(z1, z2))`` into preallocated, already
-      touched arrays against the C loop into reused, touched outputs.
+      touched arrays against the C loop into reused, touched outputs; each
+      side runs ``inner`` such calls per repetition and reports their median
+      (the steady state of repeated calls, less dependent on what the other
+      side left in the caches).
     With ``warm`` (default), both fresh allocations are preceded by touching
     and freeing a block of the same size (see _warm_fresh), so that neither
     side's figure depends on the order of the runs. The target is judged on
@@ -132,7 +135,7 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
                     [str(exe), "loop", method, str(path), str(n), "1", repr(h),
                      *(repr(float(params.get(k, d))) for k, d in
                        (("lambda1", 0.0), ("lambda2", 0.0), ("mu", 1.0), ("alpha", 1.0),
-                        ("theta", 0.0))), str(hugepage), str(int(warm))], timeout=3600)
+                        ("theta", 0.0))), str(hugepage), str(int(warm)), str(inner)], timeout=3600)
                 c_ns.append(res["ns_per_sample"][0])
                 c_fresh_ns.append(res["ns_per_sample_fresh"][0])
                 vm_thp.append(res["fresh_vmstat"]["thp_fault_alloc"][0])
@@ -146,9 +149,12 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
                 if not np.array_equal(np.asarray(out.velocity)[idx], probe):
                     probe_ok = False
                 del out
-                dt, out = _time(homodiff.differentiate, y, h, method=method, **params,
-                                out=(z1, z2))
-                py_out_ns.append(dt * 1e9 / n)
+                inner_ns = []
+                for _ in range(inner):
+                    dt, out = _time(homodiff.differentiate, y, h, method=method, **params,
+                                    out=(z1, z2))
+                    inner_ns.append(dt * 1e9 / n)
+                py_out_ns.append(float(np.median(inner_ns)))
                 if out.velocity is not z2 or not np.array_equal(z2[idx], probe):
                     probe_ok = False
                 del out
@@ -206,7 +212,11 @@ def streaming(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
 
 def python_loop(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
     """The plain-Python transcription (tests/reference_impl.py) against the
-    package's batch call on the same n samples, per repetition."""
+    package's batch call on the same n samples, per repetition. The package
+    call allocates its outputs after the same warm-up as in batch_vs_c
+    (_warm_fresh): right after the loop, which runs for seconds, its first
+    touch would otherwise land on memory the VM has handed back to the host
+    (see bench/notes.md), a cost of the machine, not of either side."""
     import homodiff
 
     ref = load_transcription()
@@ -223,6 +233,7 @@ def python_loop(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
         for _ in range(reps):
             dt, _ = _time(ref.run, method, rp, yl)
             py_ns.append(dt * 1e9 / n)
+            _warm_fresh(n)
             dt, _ = _time(homodiff.differentiate, y, h, method=method, **params)
             pkg_ns.append(dt * 1e9 / n)
         row = {"method": method, "n": n, "python_loop_ns_per_sample": summary(py_ns),

@@ -82,9 +82,6 @@ def _targets(res):
             r = _med(b["ratio_python_over_c_fresh"])
             rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop with fresh outputs ≤ 1.10",
                          num(r), _ok(b["meets_target"])])
-            r = _med(b["ratio_python_over_c"])
-            rows.append([f"Python batch {b['method']} n={b['n']:.0e} / C loop with reused outputs ≤ 1.10",
-                         num(r), _ok(b["meets_target_reused"])])
             if "ratio_python_out_over_c" in b:  # the like-for-like pair of reused outputs
                 r = _med(b["ratio_python_out_over_c"])
                 rows.append([f"Python batch {b['method']} n={b['n']:.0e} with out= (reused outputs) "
@@ -162,7 +159,8 @@ def _python(res):
                    "numpy gives it) and first touched inside the timed region, each side after "
                    "two same-size allocate/touch/free rounds. The *reused* figure (outputs "
                    "touched before) is the kernel alone; its Python counterpart is "
-                   "`differentiate(..., out=(z1, z2))` into touched buffers. Velocities compared "
+                   "`differentiate(..., out=(z1, z2))` into touched buffers; both are the median "
+                   "of 5 passes per repetition (3 at 10^8). Velocities compared "
                    "bitwise at 8 probe points. "
                    "(SIHD-2 over 10^8 samples: `python -m bench --large`.)\n\n")
         rows = [[b["method"], f"{b['n']:.0e}",
@@ -192,7 +190,8 @@ def _python(res):
     if res.get("python_loop"):
         out.append("\n**Pure-Python loop** of the same recursion (tests/reference_impl.py, the "
                    "test-only transcription with the literal powers) against the package's batch "
-                   "call on the same samples:\n\n")
+                   "call on the same samples (allocating its outputs, after the same warm-up as "
+                   "the fresh batch figures):\n\n")
         rows = []
         for p in res["python_loop"]:
             if "speedup" not in p:

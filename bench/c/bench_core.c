@@ -6,13 +6,15 @@
  * dependent chain and independent values) and of the memory traffic.
  *
  *   bench_core suite N REPS N_MEM          -> JSON on stdout
- *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA [HUGEPAGE WARM]
+ *   bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA THETA [HUGEPAGE WARM [INNER]]
  *        times hd_diff_f64_process over N float64 read from FILE (raw,
  *        native endian), for the Python batch comparison, with fresh output
  *        buffers (allocated like numpy, first touch timed, as in the Python
  *        call; HUGEPAGE: numpy's huge-page advice, default 1; WARM: two
  *        same-size blocks touched and freed first, default 1, see loop()) and with
- *        reused, already touched ones -> JSON on stdout
+ *        reused, already touched ones (INNER passes per repetition, default 1,
+ *        the median reported: the steady state of repeated calls) -> JSON on
+ *        stdout
  *
  * Clock: clock_gettime(CLOCK_MONOTONIC). Every case is timed REPS times; the
  * repetitions are interleaved over the cases (rep 1 of every case, then rep
@@ -526,14 +528,14 @@ static int loop(int argc, char **argv)
     method_cfg cfg;
     const char *path;
     size_t n, got, k;
-    int reps, r, i, hugepage = 1, warm = 1;
+    int reps, r, i, hugepage = 1, warm = 1, inner = 1;
     double *y, *z1, *z2, *t, *tf, sum = 0.0, sum_fresh = 0.0;
     long long (*vm)[VM_N];
     hd_diff_f64 st;
     FILE *fp;
-    if (argc != 12 && argc != 14) {
+    if (argc != 12 && argc != 14 && argc != 15) {
         fprintf(stderr, "usage: bench_core loop METHOD FILE N REPS H LAMBDA1 LAMBDA2 MU ALPHA "
-                        "THETA [HUGEPAGE WARM]\n");
+                        "THETA [HUGEPAGE WARM [INNER]]\n");
         return 2;
     }
     if (hd_method_from_name(argv[2], &cfg.method) != HD_OK) {
@@ -550,12 +552,16 @@ static int loop(int argc, char **argv)
     cfg.mu = strtod(argv[9], NULL);
     cfg.alpha = strtod(argv[10], NULL);
     cfg.theta = strtod(argv[11], NULL);
-    if (argc == 14) {
+    if (argc >= 14) {
         hugepage = atoi(argv[12]);
         warm = atoi(argv[13]);
     }
-    if (n == 0 || reps < 1 || (hugepage != 0 && hugepage != 1) || (warm != 0 && warm != 1)) {
-        fprintf(stderr, "bench_core: N must be >= 1, REPS >= 1, HUGEPAGE and WARM 0 or 1\n");
+    if (argc == 15)
+        inner = atoi(argv[14]);
+    if (n == 0 || reps < 1 || (hugepage != 0 && hugepage != 1) || (warm != 0 && warm != 1) ||
+        inner < 1 || inner > 64) {
+        fprintf(stderr, "bench_core: N must be >= 1, REPS >= 1, HUGEPAGE and WARM 0 or 1, "
+                        "INNER in [1, 64]\n");
         return 2;
     }
     y = xmalloc(sizeof(double) * n);
@@ -605,16 +611,29 @@ static int loop(int argc, char **argv)
         vmstat_read(vm[2 * r + 1]);
         sum_fresh += fresh[2 * n - 1];
         free(fresh);
-        /* reused outputs, touched before */
-        t0 = now_ns();
-        run_process_f64(&st, y, z1, z2, n);
-        t[r] = (now_ns() - t0) / (double)n;
+        /* reused outputs, touched before: inner passes, the median */
+        {
+            double ti[64];
+            int j, a, b;
+            for (j = 0; j < inner; ++j) {
+                t0 = now_ns();
+                run_process_f64(&st, y, z1, z2, n);
+                ti[j] = (now_ns() - t0) / (double)n;
+            }
+            for (a = 1; a < inner; ++a) /* insertion sort, inner <= 64 */
+                for (b = a; b > 0 && ti[b - 1] > ti[b]; --b) {
+                    const double w = ti[b];
+                    ti[b] = ti[b - 1];
+                    ti[b - 1] = w;
+                }
+            t[r] = inner % 2 ? ti[inner / 2] : 0.5 * (ti[inner / 2 - 1] + ti[inner / 2]);
+        }
     }
     for (k = 0; k < n; ++k)
         sum += z2[k];
     printf("{\"mode\": \"loop\", \"method\": \"%s\", \"n\": %zu, \"reps\": %d, \"flags\": \"%s\", "
-           "\"hugepage_advice\": %d, \"warm_fresh\": %d, \"ns_per_sample\": ", cfg.name, n, reps,
-           BENCH_C_FLAGS, hugepage, warm);
+           "\"hugepage_advice\": %d, \"warm_fresh\": %d, \"inner\": %d, \"ns_per_sample\": ",
+           cfg.name, n, reps, BENCH_C_FLAGS, hugepage, warm, inner);
     print_times(t, reps);
     printf(", \"ns_per_sample_fresh\": ");
     print_times(tf, reps);

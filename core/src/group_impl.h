@@ -57,9 +57,17 @@ HD_ALWAYS_INLINE size_t HD_L(hd_gsteps)(hd_method method, int dt, int contig, HD
         }
         if (bad)
             break;
-        /* ia = hd_ipow(y - z1, alpha) of each lane */
-        for (c = 0; c < G; ++c)
-            ia[c] = HD_VPOW1(HD_FABS(yv[c] - z1[c]), L->al[c]);
+        /* ia = hd_ipow(y - z1, alpha) of each lane. With libm's power (a
+         * scalar loop anyway), SIHD-2's lanes inside SD and SD' skip it: their
+         * step does not read ia (hd_lane_projector selects (1-theta) e and
+         * (1-theta) e / h), so any finite value gives the same bits. */
+        for (c = 0; c < G; ++c) {
+            const HD_T ae = HD_FABS(yv[c] - z1[c]);
+            if (HD_VPOW_LIBM && method == HD_METHOD_SIHD2 && ae < b1[c] && ae < b2[c])
+                ia[c] = HD_C(1.0);
+            else
+                ia[c] = HD_VPOW1(ae, L->al[c]);
+        }
         if (method == HD_METHOD_E2D)
             for (c = 0; c < G; ++c) {
                 HD_L(hd_lane_e2d)(1, 0, z1[c], z2[c], yv[c], hv[c], L->k1[c], L->k2[c],

@@ -8,6 +8,8 @@
  *   HD_POW, HD_SQRT, HD_FABS   the libm functions of the type
  *   HD_VPOW1                   |x|^(alpha-1) of hd_vpow.h: our exp/log in
  *                              double, libm's powf in float
+ *   HD_VPOW_LIBM               1 when HD_VPOW1 calls libm (float): a loop of
+ *                              it stays scalar, so skipping a lane pays
  *   HD_TMAX          largest finite value (the saturation bound)
  *   HD_TMIN          smallest positive normal value
  *   HD_TEPS          machine epsilon
@@ -22,6 +24,7 @@
 #undef HD_S
 #undef HD_POW
 #undef HD_VPOW1
+#undef HD_VPOW_LIBM
 #undef HD_SQRT
 #undef HD_FABS
 #undef HD_TMAX
@@ -35,6 +38,7 @@
 #define HD_S f64
 #define HD_POW pow
 #define HD_VPOW1 hd_vpow1
+#define HD_VPOW_LIBM 0
 #define HD_SQRT sqrt
 #define HD_FABS fabs
 #define HD_TMAX DBL_MAX
@@ -47,6 +51,7 @@
 #define HD_S f32
 #define HD_POW powf
 #define HD_VPOW1 hd_lpowf1
+#define HD_VPOW_LIBM 1
 #define HD_SQRT sqrtf
 #define HD_FABS fabsf
 #define HD_TMAX FLT_MAX

@@ -210,13 +210,17 @@ def streaming(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
     return rows
 
 
-def python_loop(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
+def python_loop(methods: list[str], n: int, reps: int, log=print, inner: int = 5) -> list[dict]:
     """The plain-Python transcription (tests/reference_impl.py) against the
     package's batch call on the same n samples, per repetition. The package
     call allocates its outputs after the same warm-up as in batch_vs_c
     (_warm_fresh): right after the loop, which runs for seconds, its first
     touch would otherwise land on memory the VM has handed back to the host
-    (see bench/notes.md), a cost of the machine, not of either side."""
+    (see bench/notes.md), a cost of the machine, not of either side. The
+    package figure of a repetition is the median of ``inner`` consecutive
+    calls: one call over 10^5 samples lasts well under a millisecond and the
+    first one after the loop starts with the loop's data in the caches (the
+    loop, tens of milliseconds to seconds, is its own steady state)."""
     import homodiff
 
     ref = load_transcription()
@@ -234,8 +238,11 @@ def python_loop(methods: list[str], n: int, reps: int, log=print) -> list[dict]:
             dt, _ = _time(ref.run, method, rp, yl)
             py_ns.append(dt * 1e9 / n)
             _warm_fresh(n)
-            dt, _ = _time(homodiff.differentiate, y, h, method=method, **params)
-            pkg_ns.append(dt * 1e9 / n)
+            inner_ns = []
+            for _ in range(inner):
+                dt, _ = _time(homodiff.differentiate, y, h, method=method, **params)
+                inner_ns.append(dt * 1e9 / n)
+            pkg_ns.append(float(np.median(inner_ns)))
         row = {"method": method, "n": n, "python_loop_ns_per_sample": summary(py_ns),
                "package_ns_per_sample": summary(pkg_ns),
                "speedup": ratio_summary(py_ns, pkg_ns)}

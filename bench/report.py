@@ -191,7 +191,8 @@ def _python(res):
         out.append("\n**Pure-Python loop** of the same recursion (tests/reference_impl.py, the "
                    "test-only transcription with the literal powers) against the package's batch "
                    "call on the same samples (allocating its outputs, after the same warm-up as "
-                   "the fresh batch figures):\n\n")
+                   "the fresh batch figures; the package figure of a repetition is the median "
+                   "of 5 consecutive calls):\n\n")
         rows = []
         for p in res["python_loop"]:
             if "speedup" not in p:

@@ -12,7 +12,7 @@ import pytest
 
 homodiff = pytest.importorskip("homodiff")
 
-from gains import GAINS, H  # noqa: E402  (tests/gains.py)
+from api_common import GAINS, H, same, signal  # noqa: E402  (tests/api_common.py)
 
 CLASSES = {
     "bd": "BD", "e2d": "E2D", "implicit": "Implicit", "sides": "SIDES", "sidl": "SIDL",
@@ -28,23 +28,6 @@ CASCADES = {
 # Periods t_k - t_{k-1} of timestamps near 5 s at h = 1 ms differ from h by
 # ~1e-15 s, i.e. ~1e-12 relative; 100x margin for what the recursions add.
 REL_TOL_PERIOD = 1e-10
-
-
-def signal(n=600, channels=(), seed=0, nan_at=(), h=H):
-    """A sine plus small noise, with optional NaN samples."""
-    rng = np.random.default_rng(seed)
-    t = h * np.arange(n)
-    y = np.sin(2 * np.pi * 1.5 * t) + 1e-3 * rng.standard_normal(channels + (n,))
-    for k in nan_at:
-        y[..., k] = np.nan
-    return y
-
-
-def same(a, b):
-    """Bitwise equality of float arrays (NaN equal NaN)."""
-    a = np.asarray(a)
-    b = np.asarray(b)
-    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
 def run(method, y, **kw):

@@ -9,28 +9,13 @@ import pytest
 
 homodiff = pytest.importorskip("homodiff")
 
-from gains import GAINS, H  # noqa: E402  (tests/gains.py)
+from api_common import GAINS, H, same, signal  # noqa: E402  (tests/api_common.py)
 
 ALL = list(GAINS)
 STAGES = [dict(method="sihd2", **GAINS["sihd2"]), dict(method="sidp", **GAINS["sidp"]),
           dict(method="bd")]
 # A value the kernel never produces on these signals: shows what was written.
 SENTINEL = -12345.678
-
-
-def signal(n=500, channels=(), seed=0, nan_at=()):
-    rng = np.random.default_rng(seed)
-    t = H * np.arange(n)
-    y = np.sin(2 * np.pi * 1.5 * t) + 1e-3 * rng.standard_normal(channels + (n,))
-    for k in nan_at:
-        y[..., k] = np.nan
-    return y
-
-
-def same(a, b):
-    """Bitwise equality (NaN equal NaN), dtype and shape included."""
-    a, b = np.asarray(a), np.asarray(b)
-    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
 def bufs(shape, k=2):

@@ -173,7 +173,6 @@ def batch_vs_c(exe: Path, cases: list[tuple[str, int]], reps: int, tmpdir: Path,
                "c_fresh_compact_stall": vm_compact, "raw_c": c_ns,
                "raw_c_fresh": c_fresh_ns, "raw_python": py_ns, "raw_python_out": py_out_ns}
         row["meets_target"] = row["ratio_python_over_c_fresh"]["median"] <= TARGET_BATCH_OVER_C
-        row["meets_target_reused"] = row["ratio_python_over_c"]["median"] <= TARGET_BATCH_OVER_C
         row["meets_target_out"] = row["ratio_python_out_over_c"]["median"] <= TARGET_BATCH_OVER_C
         log(f"  batch {method} n={n:.0e}: C {row['c_fresh_ns_per_sample']['median']:.3g} ns fresh "
             f"/ {row['c_ns_per_sample']['median']:.3g} reused; Python "

@@ -276,28 +276,40 @@ static inline int HD_L(hd_grouped)(hd_method m)
     return m == HD_METHOD_E2D || hd_method_has_projector(m);
 }
 
-/* Lanes <- states (lanes past the group's m channels repeat channel 0). */
-static void HD_L(hd_lanes_load)(HD_L(hd_lanes) *L, HD_TYPE(diff) *st, size_t m,
+/* Lanes <- states: what a lane keeps for the whole call (lanes past the
+ * group's m channels repeat channel 0). */
+static void HD_L(hd_lanes_init)(HD_L(hd_lanes) *L, const HD_TYPE(diff) *st, size_t m,
                                 hd_method method, ptrdiff_t ycs)
 {
     size_t c;
     for (c = 0; c < HD_GROUP; ++c) {
-        HD_TYPE(diff) *s = &st[c < m ? c : 0];
-        L->z1[c] = s->z1;
-        L->z2[c] = s->z2;
+        const HD_TYPE(diff) *s = &st[c < m ? c : 0];
         L->hv[c] = s->p.h;
         L->k1[c] = s->k1;
         L->k2[c] = s->k2;
         L->om[c] = HD_C(1.0) - s->p.theta;
         L->al[c] = s->p.alpha;
         L->g21[c] = hd_method_has_projector(method) ? HD_L(hd_g21)(s) : HD_C(0.0);
-        HD_L(hd_sd_for)(s, method, s->p.h); /* SIHD-2: the bounds of p.h */
-        L->b1[c] = s->sd_b1;
-        L->b2[c] = s->sd_b2;
         L->sd[c] = L->sd2[c] = 0;
         L->yo[c] = (ptrdiff_t)(c < m ? c : 0) * ycs;
     }
-    L->hb = HD_C(0.0);
+}
+
+/* Lanes <- states: what a step of the states' own rule may change (at the
+ * start and after each such step): the estimates and SIHD-2's bounds. */
+static void HD_L(hd_lanes_sync)(HD_L(hd_lanes) *L, HD_TYPE(diff) *st, size_t m,
+                                hd_method method)
+{
+    size_t c;
+    for (c = 0; c < HD_GROUP; ++c) {
+        HD_TYPE(diff) *s = &st[c < m ? c : 0];
+        L->z1[c] = s->z1;
+        L->z2[c] = s->z2;
+        HD_L(hd_sd_for)(s, method, s->p.h); /* SIHD-2: the bounds of p.h */
+        L->b1[c] = s->sd_b1;
+        L->b2[c] = s->sd_b2;
+    }
+    L->hb = HD_C(0.0); /* dt: the bounds of the next period are computed */
 }
 
 /* States <- lanes: the estimates, and the counters of the `steps` samples
@@ -334,7 +346,8 @@ static void HD_L(hd_run_group)(HD_TYPE(diff) *st, size_t m, hd_method method, in
 {
     HD_L(hd_lanes) L;
     size_t k = 0, c;
-    HD_L(hd_lanes_load)(&L, st, m, method, ycs);
+    HD_L(hd_lanes_init)(&L, st, m, method, ycs);
+    HD_L(hd_lanes_sync)(&L, st, m, method);
     while (k < n) {
         int ready = 1;
         for (c = 0; c < m; ++c)
@@ -350,7 +363,7 @@ static void HD_L(hd_run_group)(HD_TYPE(diff) *st, size_t m, hd_method method, in
                 break;
         }
         /* sample k is not the plain case for every channel: each one's own
-         * step (from the states, up to date), then the lanes reloaded */
+         * step (from the states, up to date), then the lanes synced */
         for (c = 0; c < m; ++c) {
             const ptrdiff_t o = (ptrdiff_t)c * ocs + (ptrdiff_t)k * ots;
             HD_TYPE(diff) *s = &st[c];
@@ -366,7 +379,7 @@ static void HD_L(hd_run_group)(HD_TYPE(diff) *st, size_t m, hd_method method, in
             if (z2o)
                 z2o[o] = v2;
         }
-        HD_L(hd_lanes_load)(&L, st, m, method, ycs);
+        HD_L(hd_lanes_sync)(&L, st, m, method);
         ++k;
     }
 }

@@ -21,12 +21,10 @@ HD_ALWAYS_INLINE size_t HD_L(hd_gsteps)(hd_method method, int dt, int contig, HD
                                         size_t n)
 {
     enum { G = HD_GROUP };
-    const int sat = 0; /* the plain recursion (HD_SAT is the identity) */
     HD_T z1[G], z2[G], hv[G], b1[G], b2[G], yv[G], ia[G], n1[G], n2[G];
     int i1[G], i2[G];
     uint64_t sd[G], sd2[G];
     size_t k, c;
-    (void)sat;
     for (c = 0; c < G; ++c) {
         z1[c] = L->z1[c];
         z2[c] = L->z2[c];

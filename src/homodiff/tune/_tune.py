@@ -15,8 +15,8 @@ from ..differentiators import METHODS, method_info
 from . import objectives as O
 from .search import FIXED_KEYS, FamilySpace, Space, amplitude_scale, search
 
-__all__ = ["tune", "TuneResult", "default_params", "AUTO_METHODS", "MIN_SAMPLES",
-           "DEFAULT_METHOD"]
+__all__ = ["tune", "TuneResult", "default_params", "AUTO_METHODS", "AUTO_FAMILY",
+           "AUTO_ORDERS", "MIN_SAMPLES", "DEFAULT_METHOD"]
 
 #: Method tuned when none is named (the default of ``differentiate``).
 DEFAULT_METHOD = "sihd2"
@@ -25,6 +25,15 @@ DEFAULT_METHOD = "sihd2"
 #: stuck at its backward-difference fixed point, methods.md) and SIDP (SIDMP
 #: with theta = 0, inside SIDMP's search).
 AUTO_METHODS = ("sihd2", "sihd1", "sidmp", "implicit", "sides", "e2d")
+#: Family methods (homodiff.family) that ``method="auto"`` also tries, each
+#: at every order of AUTO_ORDERS (the family's ``sihd`` is the semi-implicit
+#: scheme with theta, ``taylor`` the explicit one with the Taylor terms; the
+#: implicit scheme's root solve is 12-16x their cost per sample at order >= 2,
+#: docs/benchmarks.md, and its order 1 is the seeds' implicit, already in).
+AUTO_FAMILY = ("sihd", "taylor")
+#: Orders searched when a family method is tuned without ``order`` (and by
+#: ``method="auto"``).
+AUTO_ORDERS = (1, 2, 3)
 #: Fewest finite samples per channel to tune on: the warm-up share, the
 #: noise estimate (4th differences) and the spectrum need a few dozen.
 MIN_SAMPLES = 64
@@ -261,18 +270,20 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
         or with order 1 is the seeds' method): its order n, searched over
         ``omega``, ``alpha`` in [n/(n+1), 1] (not for ``filtering``) and
         ``theta`` (``sihd``), returned as ``omega``/``amplitude`` parameters;
-        objective "auto" is then ``vbkb`` (the per-method rule was measured
+        objective "auto" is then ``smoother`` (the per-method rule was measured
         on the seeds' methods). The seeds' methods take 1 (or None) only.
-    objective : {"auto", "vbkb", "prediction", "reference"}
+    objective : {"auto", "smoother", "vbkb", "prediction", "reference"}
         ``"auto"``: ``"reference"`` when a reference is given, else the
         method's entry of :data:`homodiff.tune.objectives.AUTO_BY_METHOD`
-        (``implicit``: ``"prediction"``), else ``"vbkb"`` (docs/tuning.md
-        gives the measurements behind that choice). With ``method="auto"``
-        the methods are compared under ``"reference"`` or ``"vbkb"``, which
-        ``.objective`` and ``.loss`` then report.
+        (none at present), else ``"smoother"`` (the RMSE against the
+        derivative of a zero-phase smoother chosen by the vbkb loss;
+        docs/tuning.md gives the measurements behind that choice). With
+        ``method="auto"`` the methods are compared under ``"reference"`` or
+        ``"smoother"``, which ``.objective`` and ``.loss`` then report.
     cutoff : float, optional
-        Cutoff frequency (Hz) of the signal for ``"vbkb"``; estimated from
-        the spectrum when not given. Must be below Nyquist ``1 / (2 h)``.
+        Cutoff frequency (Hz) of the signal for ``"vbkb"`` (and the centre
+        of the smoother's cutoffs for ``"smoother"``); estimated from the
+        spectrum when not given. Must be below Nyquist ``1 / (2 h)``.
     reference : array_like, optional
         Reference velocity shaped like ``y`` (NaN where unknown).
     budget : int, optional
@@ -316,16 +327,24 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
     mname = method.strip().lower()
     schemes = _family_schemes()
     family = mname in schemes and (mname not in METHODS or order not in (None, 1))
+    # candidates: (label, method, family order or None for a seeds' method)
     if family:
-        if isinstance(order, bool) or not isinstance(order, (numbers.Integral, type(None))):
+        if order is not None and (isinstance(order, bool)
+                                  or not isinstance(order, numbers.Integral)):
             raise ValueError(f"order must be an integer >= 1, got {order!r}")
-        cands = (mname,)
+        if order is not None:
+            from ..family.params import MAX_ORDER
+            if not 1 <= int(order) <= MAX_ORDER:
+                raise ValueError(f"order must be in [1, {MAX_ORDER}], got {order!r}")
+        orders = AUTO_ORDERS if order is None else (int(order),)
+        cands = [(f"{mname}@{n}" if order is None else mname, mname, n) for n in orders]
     elif order not in (None, 1):
         raise ValueError(f"order must be 1 for the seeds' method {mname!r} (higher orders: "
                          f"the family's methods {', '.join(schemes) or '(not installed)'}), "
                          f"got {order!r}")
     elif mname == "auto":
-        cands = AUTO_METHODS
+        cands = [(m, m, None) for m in AUTO_METHODS]
+        cands += [(f"{m}@{n}", m, n) for m in AUTO_FAMILY if m in schemes for n in AUTO_ORDERS]
     else:
         if mname not in METHODS:
             raise ValueError(f"method must be 'auto' or one of "
@@ -333,7 +352,7 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
                              f"got {method!r}")
         if not method_info(mname)["uses_gains"]:
             raise ValueError(f"method: {mname!r} has no gains to tune")
-        cands = (mname,)
+        cands = [(mname, mname, None)]
     if budget is not None:
         if isinstance(budget, bool) or not isinstance(budget, numbers.Integral) or budget < 8:
             raise ValueError(f"budget must be an integer >= 8, got {budget!r}")
@@ -368,11 +387,15 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
             objs[name] = (ob, None)
             coarse = None
             if hk is None and n > total:
-                yc, rc = coarse_segments(y2, ref2, total)
+                # "smoother": the segments of the whole record's surrogate
+                r_full = ob.reference if name == "smoother" else ref2
+                yc, rc = coarse_segments(y2, r_full, total)
                 if all(np.isfinite(row).sum() >= MIN_SAMPLES for row in yc) and (
                         rc is None or all(np.isfinite(row).any() for row in rc)):
-                    coarse = (yc, O.make_objective(name, yc, hv, None,
-                                                   cutoff=ob.info.get("cutoff"), reference=rc))
+                    coarse = (yc, O.make_objective(
+                        name, yc, hv, None, cutoff=ob.info.get("cutoff"),
+                        reference=None if name == "smoother" else rc,
+                        surrogate=rc if name == "smoother" else None))
             objs[key] = (ob, coarse)
         return objs[key]
 
@@ -380,24 +403,21 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
     found = []  # (method, space, point, loss under its own objective, objective name)
     history: dict = {}
     evaluations = 0
-    for m in cands:
+    for label, m, nord in cands:
         # the per-method rule was measured on the seeds' methods only
-        name = _resolve_objective(objective, ref2, None if family else m)
+        name = _resolve_objective(objective, ref2, m if nord is None else None)
         ob, coarse = objective_for(name, m)
-        if family:
-            from ..family.params import MAX_ORDER
-            nord = 1 if order is None else int(order)
-            if not 1 <= nord <= MAX_ORDER:
-                raise ValueError(f"order must be in [1, {MAX_ORDER}], got {order!r}")
+        if nord is not None:
             space = FamilySpace(m, hv, amp, n, pins, order=nord)
         else:
             space = Space(m, hv, amp, n, pins)
         res = search(space, y2, ob, hk, budget, coarse)
         evaluations += res.evaluations
         full = space.full(res.points) if space.dim else space.full(np.zeros((1, 0)))
-        history[m] = {"points": np.column_stack([full["omega"], full["alpha"], full["theta"]]),
-                      "params": res.c_params, "losses": res.losses, "objective": name}
-        found.append((m, space, res.point, res.loss, name))
+        history[label] = {"points": np.column_stack([full["omega"], full["alpha"],
+                                                     full["theta"]]),
+                          "params": res.c_params, "losses": res.losses, "objective": name}
+        found.append((label, space, res.point, res.loss, name))
     # several methods: compared under one objective (a method's own may differ
     # with objective="auto"): the no-reference default or the one asked for
     names = {f[4] for f in found}
@@ -418,7 +438,8 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
     obj_name = name if len(found) == 1 else sel_name
     obj = objective_for(obj_name)[0]
     if not math.isfinite(loss):
-        raise ValueError(f"y: no parameter set of {', '.join(cands)} gave a finite estimate "
+        raise ValueError(f"y: no parameter set of {', '.join(c[0] for c in cands)} gave a "
+                         "finite estimate "
                          "(diverging for every gain of the search)")
     params = space.params(point)
     row = space.c_params(np.asarray(point).reshape(1, -1))

@@ -30,6 +30,19 @@ Objectives
     Kalman filter its optimal gain on linear Gaussian problems: Ljung,
     "System Identification: Theory for the User", 2nd ed., Prentice Hall
     1999, ch. 7). :func:`whiteness` checks the residual of the chosen set.
+``"smoother"`` (no ground truth; the default of ``objective="auto"``)
+    RMSE of the velocity against a surrogate reference: the derivative of a
+    zero-phase (non-causal) low-pass of the data, whose cutoff is chosen by
+    the ``"vbkb"`` loss (:func:`smoother_reference`). The multi-objective
+    loss was built for, and fitted on, such offline smoothers (van Breugel et
+    al. tune a Butterworth ``filtfilt`` derivative with it); a centred
+    smoother has no lag, so its error is several times below that of any
+    causal differentiator on the same data (measured 5-20x on the benchmark,
+    docs/tuning.md), and the RMSE against it ranks the causal method's
+    parameter sets -- its lag (theta, omega) and its noise together -- nearly
+    as the RMSE against the truth does. ``"vbkb"`` applied to the causal
+    method itself ranks theta wrongly (it rewards the smoothness of a lagging
+    estimate), measured in docs/tuning.md.
 ``"reference"`` (ground truth)
     RMSE of the velocity against a reference (a trusted sensor, a
     simulation's truth), over the finite reference samples.
@@ -44,19 +57,20 @@ from typing import Any
 import numpy as np
 
 __all__ = ["OBJECTIVES", "WARMUP_FRACTION", "HUBER_M", "noise_sigma", "estimate_cutoff",
-           "vbkb_gamma", "whiteness", "make_objective", "Objective"]
+           "vbkb_gamma", "whiteness", "make_objective", "Objective", "smoother_reference",
+           "smoothed_derivatives"]
 
-OBJECTIVES = ("auto", "vbkb", "prediction", "reference")
+OBJECTIVES = ("auto", "smoother", "vbkb", "prediction", "reference")
 #: What objective="auto" uses without a reference (docs/tuning.md: measured
-#: on bench/accuracy.py's problem set with bench/tune_bench.py
+#: on bench/accuracy.py's 12 classic problems with bench/tune_bench.py
 #: --objectives-only: RMSE over the truth-tuned RMSE, geometric mean over the
-#: 12 problems, vbkb 1.06-1.42 by method, prediction 1.0-2.0).
-AUTO_NO_REFERENCE = "vbkb"
-#: Per-method exceptions: the implicit scheme tuned on the one-step prediction
-#: error came within 1 % of its truth-tuned RMSE on every problem (geometric
-#: mean 1.001, worst 1.01; vbkb: 1.063, worst 1.29); every other method did
-#: better with vbkb (docs/tuning.md).
-AUTO_BY_METHOD = {"implicit": "prediction"}
+#: problems; smoother 1.00-1.03 for every seeds' method, vbkb 1.06-1.42,
+#: prediction 1.0-2.0).
+AUTO_NO_REFERENCE = "smoother"
+#: Per-method exceptions to AUTO_NO_REFERENCE (none since the smoother
+#: objective: the implicit scheme, 1.001 with "prediction", is at 1.00 with
+#: it too).
+AUTO_BY_METHOD: dict[str, str] = {}
 
 # Share of the samples left out of every loss at the start: the transient of a
 # differentiator started at z2 = 0 (the benchmark leaves out 1 s of 6 s; 5 %
@@ -91,6 +105,36 @@ CUTOFF_SEGMENTS = 2
 # time series models", Biometrika 65 (1978) 297-303).
 WHITENESS_LAGS = 10
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): MAD of a Gaussian -> its sigma
+# The surrogate reference of "smoother": the magnitude response of a
+# Butterworth low-pass of this order applied forward and backward
+# (|H|^2 = 1 / (1 + (f / f_c)^(2 N)), zero phase): sharp enough to keep the
+# signal's band and drop the noise above it, smooth enough (no brick wall) not
+# to ring over a record's steps.
+SMOOTHER_ORDER = 4
+# Cutoffs tried for the smoother: SMOOTHER_CUTOFFS log-spaced over
+# [f_c / SMOOTHER_SPAN_DOWN, min(f_c * SMOOTHER_SPAN_UP, SMOOTHER_MAX_NYQ f_N)]
+# around the spectrum's estimate f_c (the vbkb loss of the smoother chose
+# 7-15 f_c on the benchmark: the 99 % power share is conservative), then
+# SMOOTHER_REFINE more within one step of the best.
+SMOOTHER_CUTOFFS = 24
+SMOOTHER_REFINE = 6
+SMOOTHER_SPAN_DOWN = 10.0
+SMOOTHER_SPAN_UP = 100.0
+SMOOTHER_MAX_NYQ = 0.9
+# Reflected padding on each side (share of n): the FFT's circular wrap-around
+# sees a continuous, odd-symmetric extension instead of a jump.
+SMOOTHER_PAD = 0.25
+# The surrogate is left out (NaN) over the last max(SMOOTHER_EDGE n, 1 / f_c)
+# of the record (s): its edge effect (the first samples are the warm-up).
+SMOOTHER_EDGE = 0.01
+# Records longer than this: the smoother's cutoff is chosen on
+# SMOOTHER_SEGMENTS evenly spaced segments of SMOOTHER_SELECT_SAMPLES /
+# SMOOTHER_SEGMENTS samples (the surrogate itself is computed on the whole
+# record): 0.3 s -> 0.1 s on 10^5 samples (measured).
+SMOOTHER_SELECT_SAMPLES = 1 << 15
+SMOOTHER_SEGMENTS = 4
+# Sets of smoother cutoffs per vbkb loss call (memory: sets * n doubles).
+_SMOOTHER_CHUNK = 8
 
 
 # --------------------------------------------------------------------------
@@ -163,6 +207,113 @@ def estimate_cutoff(y: np.ndarray, h: float) -> float:
     c = np.cumsum(excess) / total
     fc = float(f[min(int(np.searchsorted(c, CUTOFF_POWER_SHARE)), f.size - 1)])
     return float(min(max(fc, lo), hi))
+
+
+def _regular(y: np.ndarray, h: float, h_k: np.ndarray | None) -> tuple:
+    """y on a regular grid of period h (NaN filled by linear interpolation;
+    irregular samples interpolated at the nominal period) and the sample
+    times (None when y is regular)."""
+    y = np.asarray(y, dtype=np.float64)
+    n = y.size
+    ok = np.isfinite(y)
+    if h_k is None:
+        if not ok.all():
+            idx = np.arange(n)
+            y = np.interp(idx, idx[ok], y[ok])
+        return y, None
+    t = np.concatenate([[0.0], np.cumsum(h_k[1:])])
+    tg = np.arange(0.0, t[-1] + 0.5 * h, h)
+    return np.interp(tg, t[ok], y[ok]), t
+
+
+def smoothed_derivatives(y: np.ndarray, h: float, cutoffs) -> np.ndarray:
+    """Derivatives of zero-phase low-passes of a regular signal y (n,), one
+    per cutoff (Hz): shaped (len(cutoffs), n).
+
+    y is extended by odd reflection about each end (SMOOTHER_PAD n samples),
+    transformed once (numpy.fft.rfft), multiplied by the zero-phase
+    Butterworth magnitude ``1 / (1 + (f / f_c)^(2 N))`` (N =
+    SMOOTHER_ORDER; S. Butterworth, "On the theory of filter amplifiers",
+    Wireless Engineer 7 (1930) 536-541; what ``filtfilt`` of an order-N
+    Butterworth gives in magnitude) and by ``2 pi i f`` (the derivative),
+    and transformed back."""
+    n = y.size
+    pad = min(n - 1, max(1, int(SMOOTHER_PAD * n)))
+    a = np.concatenate([2.0 * y[0] - y[pad:0:-1], y, 2.0 * y[-1] - y[-2:-pad - 2:-1]])
+    N = a.size
+    F = np.fft.rfft(a)
+    f = np.fft.rfftfreq(N, h)
+    dF = F * (2j * np.pi * f)
+    out = np.empty((len(cutoffs), n))
+    for i, fc in enumerate(cutoffs):
+        g = 1.0 / (1.0 + (f / fc) ** (2 * SMOOTHER_ORDER))
+        out[i] = np.fft.irfft(dF * g, N)[pad:pad + n]
+    return out
+
+
+def smoother_reference(y2: np.ndarray, h: float, h_k: np.ndarray | None = None,
+                       cutoff: float | None = None) -> tuple[np.ndarray, dict]:
+    """The surrogate reference velocity of the ``"smoother"`` objective.
+
+    Per channel: derivatives of zero-phase low-passes of the data
+    (:func:`smoothed_derivatives`) over a log-spaced range of cutoffs around
+    ``cutoff`` (given, else :func:`estimate_cutoff`), refined around the
+    best; the one with the lowest ``"vbkb"`` loss (Huber fidelity of its
+    integral plus gamma times its total variation, gamma from ``cutoff``)
+    is the reference. NaN at the input's NaN samples and over the last
+    ``max(SMOOTHER_EDGE n, 1 / f)`` samples (its edge). Irregular samples
+    (``h_k``): computed on a regular grid of period h, interpolated back.
+
+    Returns (reference (C, n), info: ``smoother_cutoff`` per channel and the
+    ``cutoff`` (the spectrum's) it was centred on).
+    """
+    C, n = y2.shape
+    ref = np.empty((C, n))
+    chosen, centres = [], []
+    fn = 0.5 / h
+    for c in range(C):
+        yr, t = _regular(y2[c], h, h_k)
+        fc0 = float(cutoff) if cutoff is not None else estimate_cutoff(yr, h)
+        m = yr.size
+        lo = max(fc0 / SMOOTHER_SPAN_DOWN, 1.0 / (m * h))
+        hi = max(min(fc0 * SMOOTHER_SPAN_UP, SMOOTHER_MAX_NYQ * fn), lo * 1.0001)
+        # a long record: the cutoff is chosen on SMOOTHER_SEGMENTS evenly
+        # spaced segments (smoothed each on its own, one joint loss), as the
+        # search's coarse grid is (the choice costs the same for any length)
+        if m > SMOOTHER_SELECT_SAMPLES:
+            w = SMOOTHER_SELECT_SAMPLES // SMOOTHER_SEGMENTS
+            starts = np.linspace(0, m - w, SMOOTHER_SEGMENTS).round().astype(int)
+            segs = [yr[a:a + w] for a in starts]
+        else:
+            segs = [yr]
+        ob = make_objective("vbkb", np.vstack(segs), h, None, cutoff=fc0)
+
+        def losses(fcs):
+            L = np.empty(len(fcs))
+            for a in range(0, len(fcs), _SMOOTHER_CHUNK):
+                part = fcs[a:a + _SMOOTHER_CHUNK]
+                V = np.stack([smoothed_derivatives(sg, h, part) for sg in segs], axis=1)
+                L[a:a + _SMOOTHER_CHUNK] = ob(V, V)
+            return L
+
+        fcs = np.geomspace(lo, hi, SMOOTHER_CUTOFFS)
+        L = losses(fcs)
+        k = int(np.argmin(L))
+        step = (hi / lo) ** (1.0 / (SMOOTHER_CUTOFFS - 1))
+        fine = fcs[k] * step ** np.linspace(-1.0, 1.0, SMOOTHER_REFINE + 2)[1:-1]
+        fine = np.clip(fine, lo, hi)
+        Lf = losses(fine)
+        best = fine[int(np.argmin(Lf))] if Lf.min() < L[k] else fcs[k]
+        v = smoothed_derivatives(yr, h, [best])[0]
+        if t is not None:
+            v = np.interp(t, np.arange(v.size) * h, v)
+        v[~np.isfinite(y2[c])] = np.nan
+        edge = max(int(SMOOTHER_EDGE * n), int(math.ceil(1.0 / (best * h))))
+        v[max(n - edge, n // 2):] = np.nan
+        ref[c] = v
+        chosen.append(float(best))
+        centres.append(fc0)
+    return ref, {"smoother_cutoff": chosen, "cutoff": float(np.exp(np.mean(np.log(centres))))}
 
 
 def vbkb_gamma(cutoff: float, dt: float, *, paper: bool = False) -> float:
@@ -321,7 +472,8 @@ class Objective:
         return self._subs[s]
 
     def __call__(self, z1: np.ndarray, z2: np.ndarray) -> np.ndarray:
-        return getattr(self, "_loss_" + self.name)(z1, z2)
+        name = "reference" if self.name == "smoother" else self.name
+        return getattr(self, "_loss_" + name)(z1, z2)
 
     # -- van Breugel, Kutz & Brunton 2020
     def _loss_vbkb(self, z1: np.ndarray, z2: np.ndarray) -> np.ndarray:
@@ -400,8 +552,12 @@ class Objective:
 
 def make_objective(name: str, y2: np.ndarray, h: float, h_k: np.ndarray | None, *,
                    cutoff: float | None = None, reference: np.ndarray | None = None,
-                   ) -> Objective:
-    """The objective ``name`` (not "auto") for the signal ``y2`` (C, n)."""
+                   surrogate: np.ndarray | None = None) -> Objective:
+    """The objective ``name`` (not "auto") for the signal ``y2`` (C, n).
+
+    ``surrogate``: for ``"smoother"``, a surrogate reference already computed
+    (segments of a long record's, :func:`smoother_reference` on the whole
+    record)."""
     n = y2.shape[1]
     # the warm-up counts from the first accepted sample (the latest channel's)
     first = max(int(np.argmax(np.isfinite(row))) for row in y2)
@@ -417,6 +573,13 @@ def make_objective(name: str, y2: np.ndarray, h: float, h_k: np.ndarray | None, 
             info["cutoff_source"] = "given"
         info["cutoff"] = fc
         info["gamma"] = vbkb_gamma(fc, h)
+    elif name == "smoother":
+        if surrogate is None:
+            surrogate, sinfo = smoother_reference(y2, h, h_k, cutoff)
+            info.update(sinfo)
+            info["cutoff_source"] = "given" if cutoff is not None else \
+                "estimated from the spectrum"
+        reference = surrogate
     elif name == "reference":
         if reference is None:
             raise ValueError("reference: objective='reference' needs reference= (a velocity "

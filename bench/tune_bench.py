@@ -1,14 +1,18 @@
 """Benchmark of the tuner (issue 11): time and quality.
 
-    python -m bench.tune_bench [--quick] [--json out.json] [--no-pynumdiff]
+    python -m bench.tune_bench [--quick] [--classic] [--quality-only] [--json out.json]
+                               [--no-pynumdiff]
 
 Time: ``homodiff.tune`` on one channel of 10^5 samples (sum of sines + white
 noise + encoder at 1 ms), median of REPEATS runs, per method and objective,
 and with one thread against two (HOMODIFF_TUNE_THREADS).
 
-Quality: the problem set of bench/accuracy.py (sine, sum of sines,
-point-to-point; h = 1 ms, 10 ms; sigma = 1e-4, 1e-3 rad; 4096-count encoder).
-Each method is tuned on the tuning seed (accuracy.TUNE_SEED) three ways:
+Quality: the problem set of bench/accuracy.py (the 12 classic problems: sine,
+sum of sines, point-to-point; h = 1 ms, 10 ms; sigma = 1e-4, 1e-3 rad;
+4096-count encoder; and its 8 homogeneity problems: outliers, slow quantised
+motion, velocity jumps, acceleration steps; --classic: the 12 only). The
+seeds' methods with gains and the family's sihd and taylor at orders 1-3
+(FAMILY_SPECS, what method="auto" also tries). Each method is tuned on the tuning seed (accuracy.TUNE_SEED) three ways:
   truth     objective="reference" on the true velocity inside the metric
             window (NaN outside), the same scale-free search;
   no truth  homodiff.tune's default (objective="auto": no reference);
@@ -44,6 +48,24 @@ from .params import METHODS, seed_params
 REPEATS = 3
 N_TIMING = 100_000
 GAIN_METHODS = tuple(m for m in METHODS if m != "bd")
+# The arbitrary-order family, as (method, order): what method="auto" tries
+# (homodiff.tune.AUTO_FAMILY at AUTO_ORDERS).
+FAMILY_SPECS = tuple((m, n) for m in ("sihd", "taylor") for n in (1, 2, 3))
+# bench/accuracy.py's classic problems (sine, sums of sines, point-to-point):
+# the set of the first measurements (docs/tuning.md), reported apart.
+CLASSIC_KINDS = ("sine", "sines", "p2p")
+
+
+def _spec(m):
+    """A method spec -> (label, tune keywords)."""
+    if isinstance(m, tuple):
+        return f"{m[0]}@{m[1]}", {"method": m[0], "order": m[1]}
+    return m, {"method": m}
+
+
+def _geo(xs) -> float:
+    xs = [x for x in xs if math.isfinite(x) and x > 0]
+    return float(math.exp(statistics.fmean(math.log(x) for x in xs))) if xs else math.nan
 
 
 def _timing_signal():
@@ -59,22 +81,27 @@ def timing(methods, log) -> list[dict]:
     y, v, h = _timing_signal()
     rows = []
     for m in methods:
-        for obj in ("auto", "reference"):
+        label, kw = _spec(m)
+        objs = ("auto", "vbkb", "reference") if label == "sihd2" else ("auto", "reference")
+        for obj in objs:
             for threads in ("1", "2"):
-                if threads == "1" and (m != "sihd2" or obj != "auto"):
+                if threads == "1" and (label != "sihd2" or obj != "auto"):
                     continue
                 os.environ["HOMODIFF_TUNE_THREADS"] = threads
                 ts, res = [], None
                 for _ in range(REPEATS):
                     t0 = time.perf_counter()
-                    res = homodiff.tune(y, h, method=m, objective=obj,
+                    res = homodiff.tune(y, h, **kw, objective=obj,
                                         reference=v if obj == "reference" else None)
                     ts.append(time.perf_counter() - t0)
-                rows.append({"method": m, "objective": res.objective, "threads": int(threads),
-                             "n": N_TIMING, "evaluations": res.evaluations,
-                             "seconds_median": statistics.median(ts), "seconds_min": min(ts)})
-                log(f"  time {m:9s} {res.objective:10s} threads={threads}: "
-                    f"{statistics.median(ts):.3f} s (min {min(ts):.3f}), {res.evaluations} sets")
+                rows.append({"method": label, "objective": res.objective,
+                             "threads": int(threads), "n": N_TIMING,
+                             "evaluations": res.evaluations,
+                             "seconds_median": statistics.median(ts), "seconds_min": min(ts),
+                             "load_average": os.getloadavg()[0]})
+                log(f"  time {label:9s} {res.objective:10s} threads={threads}: "
+                    f"{statistics.median(ts):.3f} s (min {min(ts):.3f}), {res.evaluations} sets, "
+                    f"load {os.getloadavg()[0]:.1f}")
     os.environ.pop("HOMODIFF_TUNE_THREADS", None)
     return rows
 
@@ -103,39 +130,49 @@ def quality(methods, probs, log) -> dict:
         y, h = sig.measured, sig.h
         ref = _windowed_truth(sig)
         for m in methods:
+            label, kw = _spec(m)
             t0 = time.perf_counter()
-            truth = homodiff.tune(y, h, method=m, objective="reference", reference=ref)
+            truth = homodiff.tune(y, h, **kw, objective="reference", reference=ref)
             t1 = time.perf_counter()
-            blind = homodiff.tune(y, h, method=m)
+            blind = homodiff.tune(y, h, **kw)
             t2 = time.perf_counter()
-            row = {"problem": prob.name, "method": m,
+            seeds = (_eval(prob, {"method": m, **seed_params(m)}) if isinstance(m, str)
+                     else math.nan)  # the family has no seeds' gains
+            row = {"problem": prob.name, "kind": prob.kind, "method": label,
                    "truth": _eval(prob, truth.params), "no_truth": _eval(prob, blind.params),
-                   "seeds": _eval(prob, {"method": m, **seed_params(m)}),
+                   "seeds": seeds,
                    "objective": blind.objective, "truth_params": truth.params,
                    "no_truth_params": blind.params, "no_truth_scale_free": blind.scale_free,
                    "seconds_truth": t1 - t0, "seconds_no_truth": t2 - t1}
             row["ratio"] = row["no_truth"] / row["truth"]
             rows.append(row)
-            log(f"  {prob.name:28s} {m:9s} truth {row['truth']:.4g} no-truth {row['no_truth']:.4g}"
-                f" ({row['ratio']:.2f}x) seeds {row['seeds']:.4g}")
+            log(f"  {prob.name:28s} {label:9s} truth {row['truth']:.4g} no-truth "
+                f"{row['no_truth']:.4g} ({row['ratio']:.2f}x) seeds {row['seeds']:.4g}")
         t0 = time.perf_counter()
         auto = homodiff.tune(y, h, method="auto")
         el = time.perf_counter() - t0
-        seeds_best = min(r["seeds"] for r in rows if r["problem"] == prob.name)
-        seeds_craft = next(r["seeds"] for r in rows if r["problem"] == prob.name
-                           and r["method"] == "sihd2") if "sihd2" in methods else math.nan
+        mine = [r for r in rows if r["problem"] == prob.name]
+        seeds_best = min(r["seeds"] for r in mine if math.isfinite(r["seeds"]))
+        seeds_which = next(r["method"] for r in mine if r["seeds"] == seeds_best)
+        seeds_craft = next((r["seeds"] for r in mine if r["method"] == "sihd2"), math.nan)
         a = _eval(prob, auto.params)
-        rows.append({"problem": prob.name, "method": "auto", "chosen": auto.method,
-                     "no_truth": a, "seeds_best": seeds_best, "seeds_sihd2": seeds_craft,
+        chosen = auto.method + (f"@{auto.params['order']}" if "order" in auto.params else "")
+        rows.append({"problem": prob.name, "kind": prob.kind, "method": "auto",
+                     "chosen": chosen, "no_truth": a, "seeds_best": seeds_best,
+                     "seeds_best_method": seeds_which, "seeds_sihd2": seeds_craft,
+                     "best_truth_tuned": min(r["truth"] for r in mine),
                      "seconds_no_truth": el, "no_truth_params": auto.params})
-        log(f"  {prob.name:28s} auto -> {auto.method}: {a:.4g} (seeds best {seeds_best:.4g}, "
-            f"seeds sihd2 {seeds_craft:.4g}), {el:.2f} s")
-    geo = {}
+        log(f"  {prob.name:28s} auto -> {chosen}: {a:.4g} (seeds best {seeds_best:.4g} "
+            f"{seeds_which}, seeds sihd2 {seeds_craft:.4g}, best truth-tuned "
+            f"{rows[-1]['best_truth_tuned']:.4g}), {el:.2f} s")
+    geo, geo_classic = {}, {}
     for m in methods:
-        rs = [r["ratio"] for r in rows if r["method"] == m and math.isfinite(r["ratio"])]
-        geo[m] = float(math.exp(statistics.fmean(math.log(x) for x in rs))) if rs else math.nan
+        label, _ = _spec(m)
+        geo[label] = _geo(r["ratio"] for r in rows if r["method"] == label)
+        geo_classic[label] = _geo(r["ratio"] for r in rows if r["method"] == label
+                                  and r["kind"] in CLASSIC_KINDS)
     autos = [r for r in rows if r["method"] == "auto"]
-    return {"rows": rows, "geomean_ratio": geo,
+    return {"rows": rows, "geomean_ratio": geo, "geomean_ratio_classic": geo_classic,
             "auto_beats_seeds_best": sum(r["no_truth"] < r["seeds_best"] for r in autos),
             "auto_beats_seeds_sihd2": sum(r["no_truth"] < r["seeds_sihd2"] for r in autos),
             "problems": len(autos)}
@@ -147,7 +184,7 @@ def objective_comparison(probs, methods, log) -> dict:
     import homodiff
     out = {}
     for m in methods:
-        ratios = {"vbkb": [], "prediction": []}
+        ratios = {"smoother": [], "vbkb": [], "prediction": []}
         for prob in probs:
             sig = prob.make(TUNE_SEED)
             y, h = sig.measured, sig.h
@@ -156,8 +193,7 @@ def objective_comparison(probs, methods, log) -> dict:
             for obj in ratios:
                 ratios[obj].append(_eval(prob, homodiff.tune(y, h, method=m,
                                                              objective=obj).params) / truth)
-        out[m] = {obj: {"geomean": float(math.exp(statistics.fmean(map(math.log, r)))),
-                        "worst": float(max(r)), "per_problem": r}
+        out[m] = {obj: {"geomean": _geo(r), "worst": float(max(r)), "per_problem": r}
                   for obj, r in ratios.items()}
         log(f"  {m}: " + ", ".join(f"{o} geomean {v['geomean']:.3f} worst {v['worst']:.2f}"
                                    for o, v in out[m].items()))
@@ -244,6 +280,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="sihd2 and implicit only, 4 problems")
     ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     ap.add_argument("--no-pynumdiff", action="store_true")
+    ap.add_argument("--classic", action="store_true",
+                    help="the 12 classic problems only (sine, sums of sines, point-to-point)")
+    ap.add_argument("--quality-only", action="store_true", help="no timing, no pynumdiff")
     ap.add_argument("--outliers-only", action="store_true",
                     help="only the check of the robust fidelity against outliers")
     ap.add_argument("--objectives-only", action="store_true",
@@ -251,10 +290,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     log = lambda s: print(s, flush=True)  # noqa: E731
     probs = problem_set(False)
-    methods = GAIN_METHODS
+    if args.classic:
+        probs = [p for p in probs if p.kind in CLASSIC_KINDS]
+    methods = GAIN_METHODS + FAMILY_SPECS
     if args.quick:
         probs = probs[::3]
-        methods = ("sihd2", "implicit")
+        methods = ("sihd2", "implicit", ("sihd", 2))
     out = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
            "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor()}",
            "python": sys.version.split()[0]}
@@ -273,17 +314,19 @@ def main(argv=None) -> int:
             with open(args.json, "w") as f:
                 json.dump(out, f, indent=1, default=str)
         return 0
-    log("timing (one channel, 1e5 samples):")
-    out["timing"] = timing(("sihd2", "implicit", "sides", "e2d") if not args.quick
-                           else ("sihd2",), log)
+    if not args.quality_only:
+        log("timing (one channel, 1e5 samples):")
+        out["timing"] = timing(("sihd2", "implicit", "sides", "e2d", ("sihd", 2))
+                               if not args.quick else ("sihd2",), log)
     log("quality:")
     out["quality"] = quality(methods, probs, log)
     log(f"  geometric mean RMSE(no truth) / RMSE(truth): {out['quality']['geomean_ratio']}")
+    log(f"  the same over the classic problems: {out['quality']['geomean_ratio_classic']}")
     q = out["quality"]
     log(f"  method=auto beats the best seeds' fixed gains on {q['auto_beats_seeds_best']}"
         f"/{q['problems']} problems, the seeds' sihd2 (CRAFT) on "
         f"{q['auto_beats_seeds_sihd2']}/{q['problems']}")
-    if not args.no_pynumdiff:
+    if not (args.no_pynumdiff or args.quality_only):
         log("pynumdiff.optimize:")
         out["pynumdiff"] = pynumdiff_compare(probs, log)
     if args.json:

@@ -9,6 +9,7 @@ import pytest
 import homodiff  # a broken build fails collection (issue 17)
 
 from homodiff.tune import AUTO_METHODS, evaluate, evaluate_losses  # noqa: E402
+from homodiff.tune._tune import AUTO_FAMILY, AUTO_ORDERS  # noqa: E402
 from homodiff.tune import objectives as O  # noqa: E402
 from homodiff.tune.search import KAPPA  # noqa: E402
 
@@ -250,7 +251,8 @@ def test_budget_bounds_the_evaluations_and_pins_hold():
 def test_auto_objective_and_method():
     _, y, v = signal()
     assert homodiff.tune(y, H).objective == O.AUTO_NO_REFERENCE
-    assert homodiff.tune(y, H, method="implicit").objective == O.AUTO_BY_METHOD["implicit"]
+    assert homodiff.tune(y, H, method="implicit").objective == O.AUTO_BY_METHOD.get(
+        "implicit", O.AUTO_NO_REFERENCE)
     # method="auto" without reference: methods compared under the default
     blind = homodiff.tune(y, H, method="auto", budget=30)
     assert blind.objective == O.AUTO_NO_REFERENCE
@@ -258,9 +260,13 @@ def test_auto_objective_and_method():
     assert homodiff.tune(y, H, reference=v).objective == "reference"
     res = homodiff.tune(y, H, method="auto", reference=v, budget=30)
     losses = res.info["method_losses"]
-    assert set(losses) == set(AUTO_METHODS)
-    assert res.method == min(losses, key=losses.get)
-    assert res.params["method"] == res.method
+    # the seeds' methods, and the family's AUTO_FAMILY at every AUTO_ORDERS order
+    assert set(losses) == set(AUTO_METHODS) | {f"{m}@{n}" for m in AUTO_FAMILY
+                                               for n in AUTO_ORDERS}
+    best = min(losses, key=losses.get)
+    label = res.method + (f"@{res.params['order']}" if "order" in res.params else "")
+    assert label == best and res.params["method"] == res.method
+    assert res.loss == losses[best]
 
 
 def test_multichannel_joint_set_is_the_geometric_mean():

@@ -202,7 +202,39 @@ def method_plan(methods: list[str], args, cfg: dict, cpath: str):
         else:
             plist[e] = method_params(m, {k: values.get(k) for k in SEED_PARAMS}, m)
             family[e] = None
+            if _untuned(m, values):  # the one default: tuned on the data in cmd_compare
+                plist[e]["_tune_pins"] = {k: values[k] for k in ("alpha", "theta", "mu")
+                                          if values.get(k) is not None}
     return plist, family
+
+
+def _untuned(method: str, values: dict) -> bool:
+    """A seeds' method with gains, neither lambda1 nor lambda2 given: the
+    package's one default applies (homodiff.tune.default_params), as in
+    ``run`` and ``differentiate``."""
+    return ("lambda1" in METHODS[method].params and values.get("lambda1") is None
+            and values.get("lambda2") is None)
+
+
+def _tune_defaults(plist: dict, y: np.ndarray, time_kw: dict, src: str) -> dict:
+    """The entries without gains get the gains tuned on the compared column
+    (homodiff.tune.default_params: the default of differentiate and run; the
+    reference is not used); returns {entry: the tuner's summary line}."""
+    from ..tune import default_params
+
+    lines = {}
+    for e, kw in plist.items():
+        pins = kw.pop("_tune_pins", None)
+        if pins is None:
+            continue
+        try:
+            params, res = default_params(y, **time_kw, method=kw["method"], **pins)
+        except (ValueError, TypeError) as exc:
+            raise UsageError(f"{e}: no gains given, and they cannot be tuned on {src}: {exc} "
+                             "(give --lambda1 and --lambda2)") from None
+        kw.update(params)
+        lines[e] = res.summary()
+    return lines
 
 
 def cmd_compare(args) -> int:
@@ -274,6 +306,8 @@ def cmd_compare(args) -> int:
         r = ref[sel & np.isfinite(ref)]
         max_lag = default_max_lag(r, hs) if r.size else hs
     hd = api()
+    tuned = _tune_defaults(plist, y, {"t": t} if time_col is not None else {"h": h},
+                           args.file)
     results = []
     for m in methods:
         kw = {"t": t} if time_col is not None else {"h": h}
@@ -284,6 +318,8 @@ def cmd_compare(args) -> int:
         if fp is not None:
             row["order"] = fp.order
         row["params"] = {k: v_ for k, v_ in plist[m].items() if k != "method"}
+        if m in tuned:
+            row["tuned"] = tuned[m]
         row.update(metrics_row(v, ref, t, window, skip, max_lag))
         d = P.diag_list(res.diagnostics, 1)[0]
         if (fp.method == "sihd") if fp is not None else hd.method_info(m)["has_projector"]:
@@ -327,6 +363,8 @@ def cmd_compare(args) -> int:
     for m, fam in family.items():
         if fam is not None:
             print(f"{m}: {fmt_family(*fam)}")
+    for m, line in tuned.items():
+        print(f"{m}: gains tuned on the data: {line}")
     return EXIT_OK
 
 

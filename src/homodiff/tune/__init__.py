@@ -11,10 +11,11 @@ classes' ``from_data`` and ``homodiff tune`` (:mod:`.cli`) all go through
 """
 
 from ._population import evaluate, evaluate_losses
-from ._tune import AUTO_METHODS, DEFAULT_METHOD, MIN_SAMPLES, TuneResult, default_params, tune
+from ._tune import (AUTO_FAMILY, AUTO_METHODS, AUTO_ORDERS, DEFAULT_METHOD, MIN_SAMPLES, TuneResult,
+                    default_params, tune)
 
 __all__ = ["tune", "TuneResult", "default_params", "evaluate", "evaluate_losses",
-           "AUTO_METHODS", "DEFAULT_METHOD", "MIN_SAMPLES"]
+           "AUTO_METHODS", "AUTO_FAMILY", "AUTO_ORDERS", "DEFAULT_METHOD", "MIN_SAMPLES"]
 
 
 # ``homodiff.tune`` is both this package (``homodiff.tune.objectives``, ...)

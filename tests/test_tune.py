@@ -199,13 +199,13 @@ def test_reference_objective_finds_the_dense_grid_optimum(method, theta):
     assert float(np.sqrt(np.mean(d * d))) == pytest.approx(res.loss, rel=1e-12)
 
 
-@pytest.mark.parametrize("objective", ["vbkb", "prediction", "reference"])
+@pytest.mark.parametrize("objective", ["smoother", "vbkb", "prediction", "reference"])
 @pytest.mark.parametrize("cy,ct", [(1e-6, 1.0), (1e6, 1.0), (1.0, 1e-3), (1.0, 1e3)])
 def test_scale_invariance(objective, cy, ct):
     t, y, v = signal()
     base = homodiff.tune(y, H, objective=objective, reference=v)
     res = homodiff.tune(cy * y, H * ct, objective=objective, reference=v * cy / ct)
-    loss_units = cy / ct if objective == "reference" else cy
+    loss_units = cy / ct if objective in ("reference", "smoother") else cy
     assert res.loss == pytest.approx(base.loss * loss_units, rel=SCALE_REL_TOL)
     assert res.scale_free["omega"] * ct == pytest.approx(base.scale_free["omega"],
                                                           rel=SCALE_REL_TOL)
@@ -508,3 +508,98 @@ def test_family_finds_the_dense_grid_optimum_and_is_scale_free():
     assert sc.scale_free["omega"] * ct == pytest.approx(res.scale_free["omega"],
                                                          rel=SCALE_REL_TOL)
     assert sc.scale_free["alpha"] == pytest.approx(res.scale_free["alpha"], rel=SCALE_REL_TOL)
+
+
+# ---------------------------------------------------------------- the smoother objective
+
+# The issue's quality target, applied per signal: tuned without ground truth,
+# the velocity RMSE within 1.15x of the best the truth allows (here the dense
+# grid's best theta, or the truth-tuned set).
+NO_TRUTH_RMSE_RATIO = 1.15
+# The surrogate reference must be well below the causal estimators' error for
+# the RMSE against it to rank their parameter sets as the truth does (on the
+# benchmark it is 5-20x below); half is a failing bound for a smoother that
+# lags or passes the noise.
+SURROGATE_SHARE = 0.5
+
+
+def _truth_rmse(est, v, start):
+    d = est[..., start:] - v[start:]
+    return np.sqrt(np.mean(d * d, axis=-1))
+
+
+def test_smoother_ranks_theta_like_the_truth():
+    # SIHD-2 with omega and alpha pinned: the truth-optimal theta from a dense
+    # grid of log10(1 - theta); the smoother objective's theta must give an
+    # RMSE within NO_TRUTH_RMSE_RATIO of the grid's best (vbkb missed this on
+    # the benchmark: it rewards the smoothness of a lagging estimate)
+    from homodiff.tune.search import Space
+    _, y, v = signal(n=6000, noise=1e-3, seed=3)
+    start = int(O.WARMUP_FRACTION * y.size)
+    ref = homodiff.tune(y, H, method="sihd2", objective="reference", reference=v)
+    pins = {"omega": ref.scale_free["omega"], "alpha": ref.scale_free["alpha"]}
+    sp = Space("sihd2", H, ref.scale_free["amplitude"], y.size, pins)
+    s = np.linspace(-2.5, 0.0, 101)[:, None]
+    _, vel = evaluate("sihd2", sp.c_params(s), y, H)
+    grid = _truth_rmse(vel, v, start)
+    theta_best = 1.0 - 10.0 ** s[int(np.argmin(grid)), 0]
+    assert 0.5 < theta_best < 0.999  # theta matters on this signal (not at a bound)
+    blind = homodiff.tune(y, H, method="sihd2", objective="smoother",
+                          amplitude=ref.scale_free["amplitude"], **pins)
+    est = homodiff.differentiate(y, H, **blind.params).velocity
+    assert _truth_rmse(est, v, start) <= NO_TRUTH_RMSE_RATIO * grid.min()
+
+
+@pytest.mark.parametrize("method", ["sihd2", "sihd1", "sidmp"])
+def test_smoother_tunes_the_theta_methods_near_the_truth(method):
+    _, y, v = signal(n=6000, noise=1e-3, seed=3)
+    start = int(O.WARMUP_FRACTION * y.size)
+    truth = homodiff.tune(y, H, method=method, objective="reference", reference=v)
+    blind = homodiff.tune(y, H, method=method)  # objective="auto": the smoother
+    assert blind.objective == "smoother"
+    est = homodiff.differentiate(y, H, **blind.params).velocity
+    assert _truth_rmse(est, v, start) <= NO_TRUTH_RMSE_RATIO * truth.loss
+
+
+def test_smoother_reference_is_far_below_the_causal_error():
+    _, y, v = signal(n=6000, noise=1e-3, seed=3)
+    start = int(O.WARMUP_FRACTION * y.size)
+    sur, info = O.smoother_reference(y[None], H)
+    ok = np.isfinite(sur[0])
+    assert ok[start:].mean() > 0.9  # only the end edge is left out
+    assert not ok[-int(O.SMOOTHER_EDGE * y.size):].any()
+    d = sur[0][ok] - v[ok]
+    truth = homodiff.tune(y, H, method="sihd2", objective="reference", reference=v)
+    assert float(np.sqrt(np.mean(d[start:] ** 2))) < SURROGATE_SHARE * truth.loss
+    assert info["smoother_cutoff"][0] > 0
+
+
+def test_smoother_reference_with_irregular_stamps_and_nan():
+    # regular grid at the nominal period, interpolated back; NaN samples
+    # stay NaN in the surrogate, the tuner skips them
+    t, y, v = signal(n=6000, noise=1e-3, seed=3)
+    rng = np.random.default_rng(1)
+    t = t + rng.uniform(-0.2, 0.2, t.size) * H
+    y = np.sin(2.0 * t) + 0.3 * np.sin(7.0 * t + 1.0) + 1e-3 * rng.standard_normal(t.size)
+    y[1000:1010] = np.nan
+    res = homodiff.tune(y, t=t, method="sihd2")
+    assert res.objective == "smoother" and math.isfinite(res.loss)
+    hk = np.concatenate([[H], np.diff(t)])
+    sur, _ = O.smoother_reference(y[None], H, hk)
+    assert np.isnan(sur[0, 1000:1010]).all()
+    vt = 2.0 * np.cos(2.0 * t) + 2.1 * np.cos(7.0 * t + 1.0)
+    ok = np.isfinite(sur[0])
+    ok[:300] = False
+    truth = homodiff.tune(y, t=t, method="sihd2", objective="reference", reference=vt)
+    assert float(np.sqrt(np.mean((sur[0][ok] - vt[ok]) ** 2))) < SURROGATE_SHARE * truth.loss
+
+
+def test_family_method_without_order_searches_the_orders():
+    _, y, v = signal()
+    res = homodiff.tune(y, H, method="taylor", objective="reference", reference=v)
+    assert set(res.history) == {f"taylor@{n}" for n in AUTO_ORDERS}
+    best = min(res.history, key=lambda k: res.history[k]["losses"].min())
+    assert f"taylor@{res.params['order']}" == best
+    start = int(O.WARMUP_FRACTION * N)
+    est = homodiff.differentiate(y, H, **res.params).velocity
+    assert float(_truth_rmse(est, v, start)) == pytest.approx(res.loss, rel=1e-9)

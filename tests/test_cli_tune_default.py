@@ -5,9 +5,14 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 import pyarrow.csv as pcsv
 
 import homodiff
+
+# The metric of compare (homodiff.metrics.rmse) against numpy's on the same
+# estimate: summation order only.
+RMSE_REL_TOL = 1e-12
 
 
 def _log(path, n=6000, h=1e-3, seed=4):
@@ -64,3 +69,46 @@ def test_run_without_gains_on_a_too_short_file_names_the_cause(tmp_path):
     assert r.returncode == 2
     assert "too short to tune" in r.stderr and "--lambda1" in r.stderr
     assert not out.exists()
+
+
+def _log_with_reference(path, n=6000, h=1e-3, seed=7):
+    rng = np.random.default_rng(seed)
+    t = h * np.arange(n)
+    q = np.sin(2 * t) + 1e-3 * rng.standard_normal(n)
+    v = 2 * np.cos(2 * t)
+    with open(path, "w") as f:
+        f.write("t,q,v\n")
+        for a, b, c in zip(t, q, v):
+            f.write(f"{float(a)!r},{float(b)!r},{float(c)!r}\n")
+    return t, q, v
+
+
+def test_compare_without_gains_tunes_like_the_api(tmp_path):
+    """compare without gains: the one default (tune.default_params on the
+    compared column, not on the reference), reported per method; given gains
+    are used as given."""
+    import json
+
+    src = tmp_path / "log.csv"
+    t, q, v = _log_with_reference(src)
+    r = _cli("compare", src, "-c", "q", "--time", "t", "-r", "v", "--methods", "sihd2,e2d",
+             "--json")
+    assert r.returncode == 0, r.stderr
+    rows = {row["method"]: row for row in json.loads(r.stdout)["results"]}
+    for m in ("sihd2", "e2d"):
+        api = homodiff.differentiate(q, t=t, method=m)  # no gains: tuned
+        assert api.tuning is not None
+        for k in ("lambda1", "lambda2", "alpha"):
+            assert rows[m]["params"][k] == api.tuning.params[k]
+        assert rows[m]["tuned"].startswith(f"tuned {m} ")
+        err = api.velocity - v  # the same estimate: the metric over every sample
+        assert rows[m]["rmse"] == pytest.approx(np.sqrt(np.mean(err * err)), rel=RMSE_REL_TOL)
+    r = _cli("compare", src, "-c", "q", "--time", "t", "-r", "v", "--methods", "sihd2")
+    assert r.returncode == 0, r.stderr
+    assert "sihd2: gains tuned on the data: tuned sihd2" in r.stdout
+    # gains given: no tuning, the given values
+    r = _cli("compare", src, "-c", "q", "--time", "t", "-r", "v", "--methods", "sihd2",
+             "--lambda1", "2e4", "--lambda2", "1e4", "--json")
+    assert r.returncode == 0, r.stderr
+    row = json.loads(r.stdout)["results"][0]
+    assert "tuned" not in row and row["params"]["lambda1"] == 2e4

@@ -252,6 +252,12 @@ def pynumdiff_compare(probs, log) -> list[dict] | None:
         el = time.perf_counter() - t0
         rows.append({"problem": prob.name, "estimator": "homodiff sihd2 (tune, no truth)",
                      "seconds": el, "rmse": _eval(prob, ours.params), "causal": True})
+        t0 = time.perf_counter()
+        auto = homodiff.tune(y, h, method="auto")
+        el = time.perf_counter() - t0
+        rows.append({"problem": prob.name, "estimator": f"homodiff auto -> {auto.method}"
+                     + (f"@{auto.params['order']}" if "order" in auto.params else ""),
+                     "seconds": el, "rmse": _eval(prob, auto.params), "causal": True})
         for name, f in funcs.items():
             t0 = time.perf_counter()
             with warnings.catch_warnings():
@@ -270,8 +276,10 @@ def pynumdiff_compare(probs, log) -> list[dict] | None:
                          "no truth)", "seconds": el, "rmse": float(statistics.median(errs)),
                          "causal": False, "params": {k: (v.item() if hasattr(v, "item") else v)
                                                      for k, v in params.items()}})
-            log(f"  {prob.name:28s} pynumdiff {name}: {rows[-1]['rmse']:.4g} in {el:.2f} s "
-                f"(homodiff sihd2 {rows[-3 if name == 'butterdiff' else -2]['rmse']:.4g})")
+            log(f"  {prob.name:28s} pynumdiff {name}: {rows[-1]['rmse']:.4g} in {el:.2f} s")
+        log(f"  {prob.name:28s} " + "; ".join(f"{r['estimator']} {r['rmse']:.4g} "
+                                              f"({r['seconds']:.2f} s)"
+                                              for r in rows if r["problem"] == prob.name))
     return rows
 
 
@@ -283,6 +291,9 @@ def main(argv=None) -> int:
     ap.add_argument("--classic", action="store_true",
                     help="the 12 classic problems only (sine, sums of sines, point-to-point)")
     ap.add_argument("--quality-only", action="store_true", help="no timing, no pynumdiff")
+    ap.add_argument("--timing-only", action="store_true", help="the timing only")
+    ap.add_argument("--pynumdiff-only", action="store_true",
+                    help="only the pynumdiff.optimize comparison (with --quick: 4 problems)")
     ap.add_argument("--outliers-only", action="store_true",
                     help="only the check of the robust fidelity against outliers")
     ap.add_argument("--objectives-only", action="store_true",
@@ -314,10 +325,22 @@ def main(argv=None) -> int:
             with open(args.json, "w") as f:
                 json.dump(out, f, indent=1, default=str)
         return 0
+    if args.pynumdiff_only:
+        log("pynumdiff.optimize:")
+        out["pynumdiff"] = pynumdiff_compare(probs, log)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(out, f, indent=1, default=str)
+        return 0
     if not args.quality_only:
         log("timing (one channel, 1e5 samples):")
         out["timing"] = timing(("sihd2", "implicit", "sides", "e2d", ("sihd", 2))
                                if not args.quick else ("sihd2",), log)
+    if args.timing_only:
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(out, f, indent=1, default=str)
+        return 0
     log("quality:")
     out["quality"] = quality(methods, probs, log)
     log(f"  geometric mean RMSE(no truth) / RMSE(truth): {out['quality']['geomean_ratio']}")

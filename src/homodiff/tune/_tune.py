@@ -45,7 +45,10 @@ _IRREGULAR_REL = 1e-9
 #: the grid then costs the same for any length, and the segments still span
 #: the record (a slow part, a fast part). Regular sampling only (the native
 #: multi-channel pass shares one period array).
-COARSE_SAMPLES = 1 << 15
+#: 2^14 (4 segments of 4.1 s at 1 ms): on the 10^5-sample timing signal the
+#: same tuned RMSE as 2^15 (0.103 against 0.108, bench/tune_bench.py) for
+#: half the grid's cost.
+COARSE_SAMPLES = 1 << 14
 COARSE_SEGMENTS = 4
 
 
@@ -54,7 +57,7 @@ COARSE_SEGMENTS = 4
 # long-record search runs on segments this many times shorter (measured on
 # the 1e5-sample timing signal: the same choice with 8192 samples as with
 # 32768, in a third of the time).
-SLOW_METHODS = {"implicit": 4, "sides": 4}
+SLOW_METHODS = {"implicit": 2, "sides": 2}  # 8192 samples, as measured
 
 
 def coarse_segments(y2: np.ndarray, ref2: np.ndarray | None,

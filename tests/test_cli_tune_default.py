@@ -112,3 +112,24 @@ def test_compare_without_gains_tunes_like_the_api(tmp_path):
     assert r.returncode == 0, r.stderr
     row = json.loads(r.stdout)["results"][0]
     assert "tuned" not in row and row["params"]["lambda1"] == 2e4
+
+
+def test_tune_a_family_method_toml_run_config_round_trip(tmp_path):
+    """A family method tuned without --order (orders 1-3 searched): the TOML
+    holds its order, omega and amplitude, and run --config applies them."""
+    import tomllib
+
+    src, toml, out = tmp_path / "log.csv", tmp_path / "p.toml", tmp_path / "a.csv"
+    t, q = _log(src, seed=8)
+    r = _cli("tune", src, "-c", "q", "--time", "t", "--method", "taylor", "--output", toml)
+    assert r.returncode == 0, r.stderr
+    with open(toml, "rb") as f:
+        cfg = tomllib.load(f)
+    res = homodiff.tune(q, t=t, method="taylor")
+    assert cfg["method"] == "taylor" and cfg["order"] == res.params["order"]
+    for k in ("omega", "amplitude", "alpha"):
+        assert cfg[k] == res.params[k]
+    r = _cli("run", src, "-c", "q", "--time", "t", "--config", toml, "-o", out)
+    assert r.returncode == 0, r.stderr
+    api = homodiff.differentiate(q, t=t, **res.params)
+    assert np.array_equal(_velocity(out), api.velocity)

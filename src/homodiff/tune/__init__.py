@@ -2,8 +2,10 @@
 
 ``homodiff.tune(y, h)`` searches the scale-free form of the gains of a
 method (``omega``, ``alpha``, ``theta``: :mod:`.search`) for the lowest value
-of an objective (:mod:`.objectives`: van Breugel-Kutz-Brunton without ground
-truth, one-step prediction error, or RMSE against a reference), evaluating
+of an objective (:mod:`.objectives`: without ground truth the RMSE against a
+zero-phase smoother's derivative chosen by the van Breugel-Kutz-Brunton loss,
+that loss itself, or the one-step prediction error; with a reference the
+RMSE against it), evaluating
 each population of parameter sets in native calls on both cores
 (:mod:`._population`). ``differentiate`` without gains, the streaming
 classes' ``from_data`` and ``homodiff tune`` (:mod:`.cli`) all go through

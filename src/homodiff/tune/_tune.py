@@ -83,7 +83,7 @@ class TuneResult:
         included): ``differentiate(y, h, **params)`` gives the tuned estimate.
     loss : float
         Objective value of ``params`` (units of the objective: y for
-        ``vbkb`` and ``prediction``, y/s for ``reference``).
+        ``vbkb`` and ``prediction``, y/s for ``reference`` and ``smoother``).
     elapsed : float
         Wall-clock seconds of the tuning.
     evaluations : int
@@ -100,8 +100,10 @@ class TuneResult:
         mu, alpha, theta, shape (m, 5)) and ``losses`` (m,).
     info : dict
         Data statistics (``noise_sigma`` per channel, ``cutoff``, ``gamma``
-        for vbkb), the residual's ``whiteness`` and, for ``method="auto"``,
-        ``method_losses``.
+        for vbkb, ``smoother_cutoff`` per channel for smoother), the
+        residual's ``whiteness`` and, for several candidates
+        (``method="auto"``, a family method without ``order``),
+        ``method_losses`` (keys ``NAME`` or ``NAME@ORDER``).
     """
 
     params: dict

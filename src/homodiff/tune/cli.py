@@ -32,8 +32,8 @@ __all__ = ["add_parser", "add_arguments", "cmd_tune", "write_params_toml",
            "TOML_KEYS", "COMMAND", "main"]
 
 #: Keys of the TOML file written (all in cli.RUN_KEYS).
-TOML_KEYS = ("method", "lambda1", "lambda2", "alpha", "mu", "theta", "columns", "time",
-             "time_unit", "h")
+TOML_KEYS = ("method", "order", "lambda1", "lambda2", "omega", "amplitude", "alpha", "mu",
+             "theta", "columns", "time", "time_unit", "h")  # order, omega, amplitude: the family
 _TIME_NAMES = ("t", "time", "time_s", "timestamp")
 
 
@@ -75,10 +75,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"default {DEFAULT_METHOD}")
     p.add_argument("--objective", choices=OBJECTIVES, default="auto",
                    help="what to minimise (default auto: reference if --reference, else "
-                        "per method; see docs/tuning.md)")
+                        "smoother; see docs/tuning.md)")
     p.add_argument("--cutoff", type=_float("cutoff"), metavar="HZ",
-                   help="signal cutoff frequency for the vbkb objective (default: "
-                        "estimated from the spectrum)")
+                   help="signal cutoff frequency for the vbkb objective and the centre of "
+                        "the smoother's cutoffs (default: estimated from the spectrum)")
     p.add_argument("--reference", "-r", metavar="COL",
                    help="reference velocity column (objective reference)")
     p.add_argument("--budget", type=int, metavar="N", help="most parameter sets evaluated")
@@ -94,6 +94,10 @@ def _fmt(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):  # the family's order: a TOML integer
+        return str(int(v))
     x = float(v)
     if not math.isfinite(x):
         raise ValueError(f"not a finite number: {v!r}")

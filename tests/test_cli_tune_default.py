@@ -100,7 +100,8 @@ def test_compare_without_gains_tunes_like_the_api(tmp_path):
         assert api.tuning is not None
         for k in ("lambda1", "lambda2", "alpha"):
             assert rows[m]["params"][k] == api.tuning.params[k]
-        assert rows[m]["tuned"].startswith(f"tuned {m} ")
+        assert rows[m]["tuned"]["objective"] == api.tuning.objective
+        assert rows[m]["tuned"]["loss"] == api.tuning.loss
         err = api.velocity - v  # the same estimate: the metric over every sample
         assert rows[m]["rmse"] == pytest.approx(np.sqrt(np.mean(err * err)), rel=RMSE_REL_TOL)
     r = _cli("compare", src, "-c", "q", "--time", "t", "-r", "v", "--methods", "sihd2")

@@ -219,7 +219,7 @@ def _untuned(method: str, values: dict) -> bool:
 def _tune_defaults(plist: dict, y: np.ndarray, time_kw: dict, src: str) -> dict:
     """The entries without gains get the gains tuned on the compared column
     (homodiff.tune.default_params: the default of differentiate and run; the
-    reference is not used); returns {entry: the tuner's summary line}."""
+    reference is not used); returns {entry: its TuneResult}."""
     from ..tune import default_params
 
     lines = {}
@@ -233,7 +233,7 @@ def _tune_defaults(plist: dict, y: np.ndarray, time_kw: dict, src: str) -> dict:
             raise UsageError(f"{e}: no gains given, and they cannot be tuned on {src}: {exc} "
                              "(give --lambda1 and --lambda2)") from None
         kw.update(params)
-        lines[e] = res.summary()
+        lines[e] = res
     return lines
 
 
@@ -318,8 +318,10 @@ def cmd_compare(args) -> int:
         if fp is not None:
             row["order"] = fp.order
         row["params"] = {k: v_ for k, v_ in plist[m].items() if k != "method"}
-        if m in tuned:
-            row["tuned"] = tuned[m]
+        if m in tuned:  # what the tuner chose (no timing: the JSON is reproducible)
+            tr = tuned[m]
+            row["tuned"] = {"objective": tr.objective, "loss": tr.loss,
+                            "evaluations": tr.evaluations, "scale_free": tr.scale_free}
         row.update(metrics_row(v, ref, t, window, skip, max_lag))
         d = P.diag_list(res.diagnostics, 1)[0]
         if (fp.method == "sihd") if fp is not None else hd.method_info(m)["has_projector"]:
@@ -363,8 +365,8 @@ def cmd_compare(args) -> int:
     for m, fam in family.items():
         if fam is not None:
             print(f"{m}: {fmt_family(*fam)}")
-    for m, line in tuned.items():
-        print(f"{m}: gains tuned on the data: {line}")
+    for m, tr in tuned.items():
+        print(f"{m}: gains tuned on the data: {tr.summary()}")
     return EXIT_OK
 
 

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from test_cli import homodiff, write_csv
+from test_cli import CRAFT_FLAGS, homodiff, write_csv
 
 import homodiff as hd  # a broken build fails collection (issue 17), it is not skipped
 if "diverged" not in {f.name for f in dataclasses.fields(hd.Diagnostics)}:
@@ -30,8 +30,9 @@ def test_run_and_compare_flag_a_diverging_explicit_euler(tmp_path):
     assert "diverged" in p.stderr or "chatters" in p.stderr, p.stderr
     ok = homodiff("run", "a.csv", "-c", "q", "-m", "sihd2", "-o", "s.csv", cwd=tmp_path, check=0)
     assert "the estimate" not in ok.stderr, ok.stderr
+    # compare without gains tunes them (the package's default): the CRAFT set pinned
     p = homodiff("compare", "a.csv", "-c", "q", "-r", "qd", "--methods", "e2d,sihd2", "--json",
-                 cwd=tmp_path, check=0)
+                 *CRAFT_FLAGS, cwd=tmp_path, check=0)
     rows = {r["method"]: r for r in json.loads(p.stdout)["results"]}
     assert rows["e2d"]["diverged"] or rows["e2d"]["chattering"]
     assert not rows["sihd2"]["diverged"] and not rows["sihd2"]["chattering"]

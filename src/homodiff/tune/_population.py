@@ -10,6 +10,7 @@ and :func:`evaluate_losses` another backend for its methods.
 
 from __future__ import annotations
 
+import contextvars
 import os
 import threading
 from typing import Callable
@@ -40,6 +41,21 @@ def _threads() -> int:
         except ValueError:
             pass
     return max(1, min(2, os.cpu_count() or 1))
+
+
+# A remote backend for the populations (homodiff.dask.population_on): when
+# set, run(func, chunks, *shared) -> [func(chunk, *shared) for chunk in chunks],
+# evaluated elsewhere (a dask.distributed cluster); None: the threads below.
+REMOTE: contextvars.ContextVar = contextvars.ContextVar("homodiff_population_remote",
+                                                        default=None)
+
+
+def _chunk_losses(sets: np.ndarray, mid: int, h: float, y2: np.ndarray, hk: np.ndarray,
+                  loss: Callable) -> np.ndarray:
+    """Losses of one chunk of sets (one native call): the remote backend's task."""
+    out = _run(mid, h, sets, y2, hk)
+    with np.errstate(all="ignore"):
+        return loss(out[0], out[1])
 
 
 def _method_id(method: str) -> int:
@@ -109,6 +125,13 @@ def evaluate_losses(method: str, param_sets, y, h: float, loss: Callable, h_k=No
     mid, hv, sets, y2, hk = _prepare(method, param_sets, y, h, h_k)
     P = sets.shape[0]
     losses = np.full(P, np.inf)
+    remote = REMOTE.get()
+    if remote is not None:
+        chunks = [sets[a:a + CHUNK_SETS] for a in range(0, P, CHUNK_SETS)]
+        if chunks:
+            losses[:] = np.concatenate(remote(_chunk_losses, chunks, mid, hv, y2, hk, loss))
+        losses[~np.isfinite(losses)] = np.inf
+        return losses
     nthreads = max(1, min(threads or _threads(), P))
     errors: list[BaseException] = []
 
@@ -156,10 +179,24 @@ def evaluate_family(rows: np.ndarray, y, h_k=None) -> tuple[np.ndarray, np.ndarr
     return z1, z2
 
 
+def _family_chunk_losses(rows: np.ndarray, y, loss: Callable, h_k) -> np.ndarray:
+    z1, z2 = evaluate_family(rows, y, h_k)
+    with np.errstate(all="ignore"):
+        return loss(z1, z2)
+
+
 def evaluate_family_losses(rows: np.ndarray, y, loss: Callable, h_k=None) -> np.ndarray:
     """:func:`evaluate_losses` for family rows, by chunks of CHUNK_SETS sets."""
     P = rows.shape[0]
     losses = np.full(P, np.inf)
+    remote = REMOTE.get()
+    if remote is not None:
+        chunks = [rows[a:a + CHUNK_SETS] for a in range(0, P, CHUNK_SETS)]
+        if chunks:
+            losses[:] = np.concatenate(remote(_family_chunk_losses, chunks,
+                                              np.asarray(y, dtype=np.float64), loss, h_k))
+        losses[~np.isfinite(losses)] = np.inf
+        return losses
     for a in range(0, P, CHUNK_SETS):
         z1, z2 = evaluate_family(rows[a:a + CHUNK_SETS], y, h_k)
         with np.errstate(all="ignore"):

@@ -45,6 +45,8 @@ def add_arguments(p):
     add_time_flags(p)
     add_param_flags(p, order_help=ORDER_HELP + "; run writes z_1 ... z_n as "
                     "<col>_velocity, <col>_acceleration, <col>_d3, ...")
+    from . import fleet
+    fleet.add_arguments(p)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,6 +208,16 @@ def run_record(src, columns, plan, time_col, h, unit, duplicates) -> dict:
 
 
 def cmd_run(args) -> int:
+    from . import fleet
+    if fleet.wanted(args):  # many files (a glob, a folder, --output-dir, --jobs)
+        return fleet.cmd_fleet(args)
+    run_file(args)()
+    return EXIT_OK
+
+
+def run_file(args):
+    """One file's run (the output committed); returns the function that
+    prints its warnings and summary."""
     from ..io import open_table
     cpath = args.config or ""
     cfg = load_config(args.config)
@@ -262,12 +274,15 @@ def cmd_run(args) -> int:
     except BaseException:
         writer.abort()
         raise
-    warn = res.axis.unit_warning() if res.axis is not None else None
-    if warn:
-        print(f"homodiff: warning: {warn}", file=sys.stderr)
-    if not args.quiet:
-        print_summary(src, out, res, columns, plan, h, plotted)
-    return EXIT_OK
+
+    def report():
+        warn = res.axis.unit_warning() if res.axis is not None else None
+        if warn:
+            print(f"homodiff: warning: {warn}", file=sys.stderr)
+        if not args.quiet:
+            print_summary(src, out, res, columns, plan, h, plotted)
+        return res
+    return report
 
 
 def print_summary(src, out, res, columns, plan, h, plotted):

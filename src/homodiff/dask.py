@@ -313,12 +313,22 @@ def cascade(x: Any, h: float | None = None, *, t: Any = None, stages: Any,
 def _cluster_map(client: Any) -> Callable:
     """The hook of homodiff.tune._population: ``run(func, chunks, *shared)``
     -> ``[func(c, *shared) for c in chunks]``, each call a task on ``client``'s
-    cluster; the shared arguments (the signal, the objective) are sent to the
-    workers once per population."""
+    cluster. The shared arguments (the signal, the objective) are sent to the
+    workers once per tuning: the tuner passes the same objects to every
+    population, so they are kept (with their data on the cluster) while the
+    hook lives."""
+    sent: dict[int, tuple] = {}  # id -> (the object, kept alive; its future)
+
+    def ref(s: Any) -> Any:
+        if not (isinstance(s, np.ndarray) or callable(s)):
+            return s
+        hit = sent.get(id(s))
+        if hit is None:
+            hit = sent[id(s)] = (s, client.scatter(s, broadcast=True, hash=False))
+        return hit[1]
 
     def run(func: Callable, chunks: list, *shared: Any) -> list:
-        refs = [client.scatter(s, broadcast=True, hash=True)
-                if isinstance(s, np.ndarray) or callable(s) else s for s in shared]
+        refs = [ref(s) for s in shared]
         futures = client.map(func, chunks, *[[r] * len(chunks) for r in refs], pure=False)
         return client.gather(futures)
 

@@ -21,7 +21,7 @@ def start_cluster(n_workers: int = N_WORKERS, **config):
 
     with dask.config.set(config):
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None,
+                               host="127.0.0.1", dashboard_address=":0",
                                silence_logs=logging.ERROR)
     client = Client(cluster)
     client.wait_for_workers(n_workers, timeout=120)

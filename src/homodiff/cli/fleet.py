@@ -295,7 +295,7 @@ def open_client(jobs: int | None, scheduler: str | None):
             client.close()
         return
     cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None,
+                           host="127.0.0.1", dashboard_address=":0",
                            silence_logs=logging.ERROR)
     try:
         client = Client(cluster)

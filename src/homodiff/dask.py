@@ -26,14 +26,18 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import math
+import operator
 from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
 try:  # absolute imports: this module is homodiff.dask, these are the real dask
-    import dask
     import dask.array as da
+    from dask.base import tokenize
+    from dask.delayed import Delayed
+    from dask.highlevelgraph import HighLevelGraph
 except ImportError as exc:  # pragma: no cover - the extra is not installed
     raise ImportError("homodiff.dask needs dask, which the package does not install by "
                       "default: pip install 'homodiff[dask]'", name="dask") from exc
@@ -141,8 +145,8 @@ def _join_states(blocks: list, slices: list, chan: tuple[int, ...]) -> Any:
 # ------------------------------------------------------------------ the graph
 
 
-def _block(fn: Callable, kw: dict, y: np.ndarray, t: Any, h: Any, axis: int,
-           state: Any) -> tuple[np.ndarray, Any]:
+def _block(fn: Callable, kw: dict, y: np.ndarray, t: Any, state: Any, *, h: Any,
+           axis: int) -> tuple[np.ndarray, Any]:
     """One block: the numpy function with the previous block's state ->
     (derivatives stacked (K, *y.shape), the new state)."""
     if t is None:
@@ -153,28 +157,22 @@ def _block(fn: Callable, kw: dict, y: np.ndarray, t: Any, h: Any, axis: int,
     return (np.asarray(d) if isinstance(d, np.ndarray) else np.stack(d)), res.state
 
 
-def _derivs(pair: tuple) -> np.ndarray:
-    return pair[0]
-
-
-def _state(pair: tuple) -> Any:
-    return pair[1]
-
-
-def _time_blocks(t: Any, chunks: tuple[int, ...]) -> list:
-    """t split like the time axis: numpy pieces, or delayed blocks of a dask t."""
+def _time_blocks(t: Any, chunks: tuple[int, ...]) -> tuple[list, list]:
+    """t split like the time axis -> (one piece per time block: a numpy slice, or
+    the key of a block of a dask t; the dask collections they depend on)."""
     n = sum(chunks)
     if isinstance(t, da.Array):
         if t.ndim != 1 or t.shape[0] != n:
             raise ValueError(f"t must be shaped ({n},), one timestamp per sample along axis; "
                              f"got shape {t.shape}")
-        return list(t.rechunk((chunks,)).to_delayed().ravel())
+        t2 = t.rechunk((chunks,))
+        return [(t2.name, j) for j in range(len(chunks))], [t2]
     tt = np.asarray(_inputs.as_timestamps(t))
     if tt.shape != (n,):
         raise ValueError(f"t must be shaped ({n},), one timestamp per sample along axis; "
                          f"got shape {tt.shape}")
     bounds = np.cumsum((0,) + chunks)
-    return [tt[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    return [tt[a:b] for a, b in zip(bounds[:-1], bounds[1:])], []
 
 
 def _graph(fn: Callable, name: str, x: Any, h: Any, t: Any, axis: Any, state: Any,
@@ -217,45 +215,44 @@ def _graph(fn: Callable, name: str, x: Any, h: Any, t: Any, axis: Any, state: An
     chan_axes = [i for i in range(x.ndim) if i != ax]
     chan = tuple(x.shape[i] for i in chan_axes)
     tchunks = x.chunks[ax]
-    tb = None if t is None else _time_blocks(t, tchunks)
+    tb, tdeps = (None, []) if t is None else _time_blocks(t, tchunks)
     # Validation now, by the numpy function on no samples (same arguments): a bad
     # parameter, state or axis raises here; the result tells the outputs' count.
     probe_shape = list(x.shape)
     probe_shape[ax] = 0
     probe_t = None if t is None else (np.asarray(tb[0])[:0] if not isinstance(t, da.Array)
                                       else np.empty(0, dtype=t.dtype))
-    probe = _block(fn, kw, np.empty(probe_shape, dtype=x.dtype), probe_t, h, ax, state)
+    probe = _block(fn, kw, np.empty(probe_shape, dtype=x.dtype), probe_t, state, h=h, axis=ax)
     K = probe[0].shape[0]
 
-    blocks = x.to_delayed(optimize_graph=True)  # object array of the blocks' Delayed
+    # The graph, one layer: per block a step task (the numpy call, from the
+    # state of the previous time block: getitem(step, 1)) and the block of the
+    # output array (getitem(step, 0)); per channel block, its last state.
+    token = tokenize(x.name, name, kw, h, None if t is None else tb, ax, state)
+    oname, sname = f"homodiff-{name}-{token}", f"homodiff-{name}-step-{token}"
+    func = functools.partial(_block, fn, kw, h=h, axis=ax)  # constants out of the graph
+    layer: dict = {}
     cgrid = [x.chunks[i] for i in chan_axes]
     cbounds = [np.cumsum((0,) + c) for c in cgrid]
-    step = dask.delayed(_block, pure=True, nout=2)
-    out_blocks = np.empty(blocks.shape, dtype=object)
     finals, slices = [], []
     one_block = math.prod(len(c) for c in cgrid) == 1
     for cidx in np.ndindex(*(len(c) for c in cgrid)):
         sl = tuple(slice(int(b[i]), int(b[i + 1])) for b, i in zip(cbounds, cidx))
-        prev = state if one_block else _split_state(state, sl)
+        prev: Any = state if one_block else _split_state(state, sl)
         for j in range(len(tchunks)):
-            bidx = list(cidx)
-            bidx.insert(ax, j)
-            bidx = tuple(bidx)
-            pair = step(fn, kw, blocks[bidx], None if tb is None else tb[j], h, ax, prev)
-            shape = (K,) + tuple(x.chunks[i][bidx[i]] for i in range(x.ndim))
-            out_blocks[bidx] = da.from_delayed(dask.delayed(_derivs, pure=True)(pair),
-                                               shape=shape, dtype=np.float64)
-            prev = dask.delayed(_state, pure=True)(pair)
+            bidx = cidx[:ax] + (j,) + cidx[ax:]
+            layer[(sname,) + bidx] = (func, (x.name,) + bidx, None if tb is None else tb[j],
+                                      prev)
+            layer[(oname, 0) + bidx] = (operator.getitem, (sname,) + bidx, 0)
+            prev = (operator.getitem, (sname,) + bidx, 1)
         finals.append(prev)
         slices.append(sl)
-    derivs = da.block([_nested(out_blocks)])
-    final = dask.delayed(_join_states, pure=True)(finals, slices, chan) \
-        if len(finals) > 1 else finals[0]
+    fname = f"homodiff-{name}-state-{token}"
+    layer[fname] = (_join_states, finals, slices, chan) if len(finals) > 1 else finals[0]
+    graph = HighLevelGraph.from_collections(oname, layer, dependencies=[x] + tdeps)
+    derivs = da.Array(graph, oname, chunks=((K,),) + x.chunks, dtype=np.float64)
+    final = Delayed(fname, graph, layer=oname)
     return DaskResult(derivs, derivs[0], derivs[1], derivs[2] if K > 2 else None, final)
-
-
-def _nested(a: np.ndarray) -> list:
-    return [_nested(s) for s in a] if a.ndim > 1 else list(a)
 
 
 def differentiate(x: Any, h: float | None = None, *, t: Any = None, axis: int | None = None,

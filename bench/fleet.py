@@ -1,0 +1,202 @@
+"""Benchmark of fleets of recordings and Dask arrays (issue 15).
+
+    python -m bench.fleet [--files 100] [--rows 1000000] [--quick] [--json out.json]
+                          [--write-docs]
+
+Throughput: FILES Parquet recordings (time + one signal column, ROWS rows
+each) differentiated by SIHD-2 (fixed gains) two ways, in one run:
+
+  serial   the one-file command, ``homodiff run FILE -o OUT``, for every
+           file in turn, in one process (no interpreter start per file:
+           the fairest serial figure);
+  --jobs 2 ``homodiff run 'DIR/*.parquet' --output-dir OUT --jobs 2``: a
+           local Dask cluster of two worker processes, its start and stop
+           included in the time.
+
+The ratio serial / --jobs 2 of the wall times is the throughput ratio
+(issue target >= 1.8 on two cores).
+
+Per-task overhead: ``homodiff.dask.differentiate`` of one large array
+(CHANNELS x SAMPLES) against ``homodiff.differentiate`` of the same numpy
+array, with the dask threaded scheduler and the time axis cut into T blocks:
+(dask time - numpy time) / tasks, the tasks being the blocks (each block is
+one call of the numpy function with the previous block's state). The median
+of REPEATS.
+
+The machine is shared: read the figures with the load average printed
+beside them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs" / "benchmarks.md"
+BEGIN, END = "<!-- bench.fleet: begin -->", "<!-- bench.fleet: end -->"
+GAINS = ["--lambda1", "20", "--lambda2", "200", "--alpha", "0.9"]
+H = 1e-3
+REPEATS = 5
+CHANNELS = 8
+SAMPLES = 10**6
+BLOCKS = (1, 10, 100)  # time blocks of the overhead measurement
+
+
+def make_recordings(folder: Path, files: int, rows: int) -> list[Path]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    rng = np.random.default_rng(15)
+    t = H * np.arange(rows)
+    paths = []
+    for i in range(files):
+        y = np.sin(2 * np.pi * (0.5 + 0.01 * i) * t) + 1e-3 * rng.standard_normal(rows)
+        p = folder / f"rec{i:03d}.parquet"
+        pq.write_table(pa.table({"t": t, "y": y}), p)
+        paths.append(p)
+    return paths
+
+
+def load() -> str:
+    try:
+        return " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def throughput(files: int, rows: int) -> dict:
+    from homodiff.cli import main
+    base = Path(tempfile.mkdtemp(prefix="homodiff-fleet-bench-"))
+    try:
+        src = base / "logs"
+        src.mkdir()
+        paths = make_recordings(src, files, rows)
+        out = base / "serial"
+        out.mkdir()
+        load_before = load()
+        t0 = time.perf_counter()
+        for p in paths:
+            rc = main(["run", str(p), "-o", str(out / f"{p.stem}_homodiff.parquet"), "-q",
+                       *GAINS])
+            assert rc == 0, rc
+        serial = time.perf_counter() - t0
+        shutil.rmtree(out)
+        out = base / "jobs2"
+        t0 = time.perf_counter()
+        rc = main(["run", str(src / "*.parquet"), "--output-dir", str(out), "--jobs", "2",
+                   "-q", *GAINS])
+        jobs2 = time.perf_counter() - t0
+        assert rc == 0, rc
+        return {"files": files, "rows": rows, "serial_s": serial, "jobs2_s": jobs2,
+                "ratio": serial / jobs2, "load_before": load_before, "load_after": load()}
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def overhead(channels: int, samples: int, repeats: int) -> dict:
+    import dask
+    import dask.array as da
+    import homodiff
+    import homodiff.dask as hdd
+    kw = dict(lambda1=20.0, lambda2=200.0, alpha=0.9)
+    y = np.sin(1e-3 * np.arange(channels * samples, dtype=np.float64)).reshape(channels,
+                                                                                 samples)
+    rows = []
+    for blocks in BLOCKS:
+        x = da.from_array(y, chunks=(channels, -(-samples // blocks)))
+        t_np, t_da = [], []
+        for _ in range(repeats):  # interleaved: both sides see the same load
+            t0 = time.perf_counter()
+            ref = homodiff.differentiate(y, H, **kw)
+            t_np.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            r = hdd.differentiate(x, H, **kw)
+            d, _ = dask.compute(r.derivatives, r.state, scheduler="threads")
+            t_da.append(time.perf_counter() - t0)
+        assert np.asarray(ref.derivatives).tobytes() == d.tobytes()
+        mn, md = statistics.median(t_np), statistics.median(t_da)
+        rows.append({"blocks": blocks, "numpy_s": mn, "dask_s": md,
+                     "per_task_ms": 1e3 * (md - mn) / blocks, "ratio": md / mn})
+    return {"channels": channels, "samples": samples, "repeats": repeats, "rows": rows,
+            "load": load()}
+
+
+def markdown(res: dict) -> str:
+    th, ov = res["throughput"], res["overhead"]
+    lines = [BEGIN, "## Fleets of recordings and Dask arrays (issue 15)", "",
+             f"`python -m bench.fleet` ({res['date']}, {res['cpus']} cores, shared with "
+             "other developers' builds and tests during the run: load average "
+             f"{th['load_before']} before, {th['load_after']} after the throughput run).", "",
+             f"**Throughput**: {th['files']} Parquet recordings of {th['rows']:.0e} samples "
+             "(time + one column), SIHD-2 with fixed gains.", "",
+             "| command | wall time [s] | files/s |", "|---|---:|---:|",
+             f"| serial: `homodiff run FILE -o OUT` per file, one process | "
+             f"{th['serial_s']:.1f} | {th['files'] / th['serial_s']:.2f} |",
+             f"| `homodiff run 'DIR/*.parquet' --output-dir OUT --jobs 2` (cluster start "
+             f"included) | {th['jobs2_s']:.1f} | {th['files'] / th['jobs2_s']:.2f} |", "",
+             f"Throughput ratio --jobs 2 / serial: **{th['ratio']:.2f}x** (target >= 1.8x"
+             f"{': met' if th['ratio'] >= 1.8 else ': not met on this run'}).", "",
+             f"**Per-task overhead of the Dask path**: one array of {ov['channels']} channels "
+             f"x {ov['samples']:.0e} samples, `homodiff.dask.differentiate` (threaded "
+             "scheduler, the time axis in T blocks, computed with its state) against "
+             f"`homodiff.differentiate` of the numpy array; medians of {ov['repeats']} "
+             f"interleaved repetitions (load average {ov['load']} at the end).", "",
+             "| time blocks T | numpy [s] | dask [s] | dask / numpy | overhead per block "
+             "[ms] |", "|---:|---:|---:|---:|---:|"]
+    for r in ov["rows"]:
+        lines.append(f"| {r['blocks']} | {r['numpy_s']:.3f} | {r['dask_s']:.3f} | "
+                     f"{r['ratio']:.2f} | {r['per_task_ms']:.2f} |")
+    lines += ["", "Every block is one call of the numpy function with the previous "
+              "block's state, so the result is the numpy result bit for bit (checked in "
+              "the run).", END]
+    return "\n".join(lines) + "\n"
+
+
+def write_docs(md: str) -> None:
+    text = DOCS.read_text(encoding="utf-8")
+    if BEGIN in text and END in text:
+        a, b = text.index(BEGIN), text.index(END) + len(END)
+        text = text[:a] + md.rstrip("\n") + text[b:]
+    else:
+        marker = "\nRaw figures of every repetition"
+        i = text.rfind(marker)
+        text = (text[:i] + "\n" + md + text[i:]) if i >= 0 else text + "\n" + md
+    DOCS.write_text(text, encoding="utf-8")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--files", type=int, default=100)
+    ap.add_argument("--rows", type=int, default=10**6)
+    ap.add_argument("--quick", action="store_true", help="8 files of 10^5 rows, small array")
+    ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--write-docs", action="store_true",
+                    help="write the section of docs/benchmarks.md")
+    a = ap.parse_args(argv)
+    files, rows = (8, 10**5) if a.quick else (a.files, a.rows)
+    res = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+           "cpus": os.cpu_count(), "python": sys.version.split()[0]}
+    res["throughput"] = throughput(files, rows)
+    print(json.dumps(res["throughput"], indent=1), flush=True)
+    res["overhead"] = overhead(CHANNELS, 10**5 if a.quick else SAMPLES,
+                               2 if a.quick else REPEATS)
+    print(json.dumps(res["overhead"], indent=1), flush=True)
+    md = markdown(res)
+    print(md)
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1) + "\n", encoding="utf-8")
+    if a.write_docs:
+        write_docs(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

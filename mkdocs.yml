@@ -75,3 +75,4 @@ nav:
       - Metrics: api/metrics.md
       - Signals: api/signals.md
       - Tuner: api/tune.md
+      - Dask arrays and clusters: api/dask.md

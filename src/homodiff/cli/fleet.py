@@ -80,7 +80,8 @@ def wanted(args) -> bool:
     f = args.file
     return bool(args.output_dir is not None or args.jobs is not None
                 or args.scheduler is not None or args.force
-                or _GLOB_CHARS.intersection(f) or os.path.isdir(f))
+                or (_GLOB_CHARS.intersection(f) and not os.path.exists(f))
+                or os.path.isdir(f))
 
 
 # ------------------------------------------------------------ the files

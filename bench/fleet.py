@@ -72,6 +72,14 @@ def load() -> str:
         return "n/a"
 
 
+def cpu_seconds() -> float:
+    """CPU time of this process and of its finished children (the local
+    cluster's worker processes, once it is closed)."""
+    import resource
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
 def throughput(files: int, rows: int) -> dict:
     from homodiff.cli import main
     base = Path(tempfile.mkdtemp(prefix="homodiff-fleet-bench-"))
@@ -82,21 +90,26 @@ def throughput(files: int, rows: int) -> dict:
         out = base / "serial"
         out.mkdir()
         load_before = load()
+        c0 = cpu_seconds()
         t0 = time.perf_counter()
         for p in paths:
             rc = main(["run", str(p), "-o", str(out / f"{p.stem}_homodiff.parquet"), "-q",
                        *GAINS])
             assert rc == 0, rc
         serial = time.perf_counter() - t0
+        serial_cpu = cpu_seconds() - c0
         shutil.rmtree(out)
         out = base / "jobs2"
+        c0 = cpu_seconds()
         t0 = time.perf_counter()
         rc = main(["run", str(src / "*.parquet"), "--output-dir", str(out), "--jobs", "2",
                    "-q", *GAINS])
         jobs2 = time.perf_counter() - t0
+        jobs2_cpu = cpu_seconds() - c0
         assert rc == 0, rc
         return {"files": files, "rows": rows, "serial_s": serial, "jobs2_s": jobs2,
-                "ratio": serial / jobs2, "load_before": load_before, "load_after": load()}
+                "ratio": serial / jobs2, "serial_cpu_s": serial_cpu, "jobs2_cpu_s": jobs2_cpu,
+                "load_before": load_before, "load_after": load()}
     finally:
         shutil.rmtree(base, ignore_errors=True)
 
@@ -137,13 +150,20 @@ def markdown(res: dict) -> str:
              f"{th['load_before']} before, {th['load_after']} after the throughput run).", "",
              f"**Throughput**: {th['files']} Parquet recordings of {th['rows']:.0e} samples "
              "(time + one column), SIHD-2 with fixed gains.", "",
-             "| command | wall time [s] | files/s |", "|---|---:|---:|",
+             "| command | wall time [s] | files/s | CPU time [s] |", "|---|---:|---:|---:|",
              f"| serial: `homodiff run FILE -o OUT` per file, one process | "
-             f"{th['serial_s']:.1f} | {th['files'] / th['serial_s']:.2f} |",
+             f"{th['serial_s']:.1f} | {th['files'] / th['serial_s']:.2f} | "
+             f"{th['serial_cpu_s']:.1f} |",
              f"| `homodiff run 'DIR/*.parquet' --output-dir OUT --jobs 2` (cluster start "
-             f"included) | {th['jobs2_s']:.1f} | {th['files'] / th['jobs2_s']:.2f} |", "",
-             f"Throughput ratio --jobs 2 / serial: **{th['ratio']:.2f}x** (target >= 1.8x"
-             f"{': met' if th['ratio'] >= 1.8 else ': not met on this run'}).", "",
+             f"included) | {th['jobs2_s']:.1f} | {th['files'] / th['jobs2_s']:.2f} | "
+             f"{th['jobs2_cpu_s']:.1f} |", "",
+             f"Throughput ratio --jobs 2 / serial (wall times): **{th['ratio']:.2f}x** "
+             f"(target >= 1.8x{': met' if th['ratio'] >= 1.8 else ': not met on this run'}). "
+             "CPU time: this process and its worker processes (user + system); the CPU "
+             f"cost of the parallel path is {th['jobs2_cpu_s'] / th['serial_cpu_s']:.2f}x "
+             "the serial one's (cluster start, the workers' own imports, scheduling). On a "
+             "loaded machine the wall times depend on the share of the cores the run gets; "
+             "the CPU ratio does not.", "",
              f"**Per-task overhead of the Dask path**: one array of {ov['channels']} channels "
              f"x {ov['samples']:.0e} samples, `homodiff.dask.differentiate` (threaded "
              "scheduler, the time axis in T blocks, computed with its state) against "

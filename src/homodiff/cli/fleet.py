@@ -221,7 +221,7 @@ def process_one(args, src: str, out: str) -> dict:
     from . import _missing_extra
     from .run import run_file
     ns = type(args)(**vars(args))  # (argparse.Namespace) a copy
-    ns.file, ns.output, ns.plot, ns.quiet = src, out, None, False
+    ns.file, ns.output, ns.plot = src, out, None  # (--quiet: as for one file)
     ns.output_dir = ns.jobs = ns.scheduler = None
     ns.force = False
     result = {"src": src, "out": out, "status": EXIT_OK, "reason": None, "rows": 0,
@@ -295,9 +295,19 @@ def open_client(jobs: int | None, scheduler: str | None):
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=":0",
-                           silence_logs=logging.ERROR)
+    import dask
+    # distributed starts its workers with MALLOC_TRIM_THRESHOLD_ set, which also
+    # turns off glibc's adaptive mmap threshold: every large array of the
+    # pipeline is then a fresh mapping, its pages faulted in again (measured:
+    # about 25 % more CPU per file of 10^6 rows). The workers of this short-lived
+    # cluster keep glibc's default.
+    environ = {k: v for k, v in (dask.config.get("distributed.nanny.pre-spawn-environ",
+                                                 None) or {}).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=":0",
+                               silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:

@@ -198,13 +198,19 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", type=int, default=10**6)
     ap.add_argument("--quick", action="store_true", help="8 files of 10^5 rows, small array")
     ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--throughput-from", metavar="FILE.json",
+                    help="take the throughput figures of an earlier run's JSON (measure "
+                         "the overhead only)")
     ap.add_argument("--write-docs", action="store_true",
                     help="write the section of docs/benchmarks.md")
     a = ap.parse_args(argv)
     files, rows = (8, 10**5) if a.quick else (a.files, a.rows)
     res = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
            "cpus": os.cpu_count(), "python": sys.version.split()[0]}
-    res["throughput"] = throughput(files, rows)
+    if a.throughput_from:
+        res["throughput"] = json.loads(Path(a.throughput_from).read_text())["throughput"]
+    else:
+        res["throughput"] = throughput(files, rows)
     print(json.dumps(res["throughput"], indent=1), flush=True)
     res["overhead"] = overhead(CHANNELS, 10**5 if a.quick else SAMPLES,
                                2 if a.quick else REPEATS)

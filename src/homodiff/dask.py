@@ -36,7 +36,6 @@ import numpy as np
 try:  # absolute imports: this module is homodiff.dask, these are the real dask
     import dask.array as da
     from dask.base import tokenize
-    from dask.delayed import Delayed
     from dask.highlevelgraph import HighLevelGraph
 except ImportError as exc:  # pragma: no cover - the extra is not installed
     raise ImportError("homodiff.dask needs dask, which the package does not install by "
@@ -64,11 +63,11 @@ class DaskResult(NamedTuple):
         ``derivatives[0]``, ``derivatives[1]``.
     acceleration : dask.array.Array or None
         ``derivatives[2]`` when there is one.
-    state : dask.delayed.Delayed
-        The state after the last sample, for every channel (computes to the
-        ``State``, ``FamilyState`` or ``CascadeState`` of the numpy API;
-        pass it as ``state=`` to go on). Computing it alone runs the whole
-        recursion; ``dask.compute(r.velocity, r.state)`` runs it once.
+    state : dask collection (a 0-d dask array of one object)
+        The state after the last sample, for every channel: ``.compute()``
+        gives the ``State``, ``FamilyState`` or ``CascadeState`` of the numpy
+        API (pass it as ``state=`` to go on). Computing it alone runs the
+        whole recursion; ``dask.compute(r.velocity, r.state)`` runs it once.
     """
 
     derivatives: Any
@@ -248,11 +247,31 @@ def _graph(fn: Callable, name: str, x: Any, h: Any, t: Any, axis: Any, state: An
         finals.append(prev)
         slices.append(sl)
     fname = f"homodiff-{name}-state-{token}"
-    layer[fname] = (_join_states, finals, slices, chan) if len(finals) > 1 else finals[0]
+    layer[(fname,)] = (_join_states, finals, slices, chan) if len(finals) > 1 else finals[0]
     graph = HighLevelGraph.from_collections(oname, layer, dependencies=[x] + tdeps)
     derivs = da.Array(graph, oname, chunks=((K,),) + x.chunks, dtype=np.float64)
-    final = Delayed(fname, graph, layer=oname)
+    # The state as a 0-d dask array of one object: the same kind of collection
+    # as the outputs, so dask.compute(r.velocity, r.state) optimizes both in one
+    # graph and runs each step once (a Delayed would be optimized apart from the
+    # array, its steps renamed by the array's fusion, and every step run twice).
+    final = _StateArray(graph, fname, chunks=(), dtype=object)
     return DaskResult(derivs, derivs[0], derivs[1], derivs[2] if K > 2 else None, final)
+
+
+class _StateArray(da.Array):
+    """A 0-d dask array holding one state object: ``.compute()`` returns the
+    state itself."""
+
+    __slots__ = ()
+
+    def __dask_postcompute__(self):
+        return _unwrap, ()
+
+
+def _unwrap(results: Any) -> Any:
+    while isinstance(results, (list, tuple)) and len(results) == 1:
+        results = results[0]
+    return results
 
 
 def differentiate(x: Any, h: float | None = None, *, t: Any = None, axis: int | None = None,

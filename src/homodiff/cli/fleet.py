@@ -78,8 +78,9 @@ def add_arguments(p) -> None:
 def wanted(args) -> bool:
     """True when ``run`` is asked for many files."""
     f = args.file
-    return bool(args.output_dir is not None or args.jobs is not None
-                or args.scheduler is not None or args.force
+    opt = {k: getattr(args, k, None) for k in ("output_dir", "jobs", "scheduler", "force")}
+    return bool(opt["output_dir"] is not None or opt["jobs"] is not None
+                or opt["scheduler"] is not None or opt["force"]
                 or (_GLOB_CHARS.intersection(f) and not os.path.exists(f))
                 or os.path.isdir(f))
 

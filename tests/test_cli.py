@@ -18,7 +18,6 @@ import pytest
 import scipy.io
 
 import homodiff as hd  # a broken build fails collection (issue 17), it is not skipped
-from homodiff import metrics  # noqa: E402
 from homodiff.cli import CRAFT_DEFAULTS, METHODS, PARAMS  # noqa: E402
 
 # Values written as CSV text and read back: Arrow prints doubles in their
@@ -27,6 +26,9 @@ CSV_ROUND_TRIP_RTOL = 0.0
 N = 3000  # rows of the generated files (3 s at 1 ms)
 H = 1e-3
 SIHD2 = {"method": "sihd2", **CRAFT_DEFAULTS}
+# A metric recomputed with plain numpy sums ~3000 squares in another order
+# than homodiff.metrics (and the demo's CSV round trip is exact): a few ulps.
+METRIC_SUM_RTOL = 1e-12
 
 
 def homodiff_many(calls, workers=4):
@@ -408,8 +410,10 @@ def test_compare_json_matches_the_metrics(tmp_path):
     for r in res["results"]:
         params = dict(r["params"], method=r["method"])
         est = hd.differentiate(x, t=t, **params).velocity
-        assert r["rmse"] == float(metrics.rmse(est, v, t=t, skip=0.5))
-        assert r["max_error"] == float(metrics.max_error(est, v, t=t, skip=0.5))
+        # independent of homodiff.metrics: plain numpy on the samples t >= t[0] + 0.5 s
+        e = (est - v)[t >= t[0] + 0.5]
+        assert r["rmse"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=METRIC_SUM_RTOL)
+        assert r["max_error"] == np.max(np.abs(e))
     # the reference from a second file gives the same numbers
     p2 = homodiff("compare", tmp_path / "a.parquet", "-c", "q", "-r", "qd", "--reference-file",
                   tmp_path / "ref.csv", "--methods", "bd,sihd2", "--skip", "0.5", "--json",
@@ -452,9 +456,11 @@ def test_demo(tmp_path):
     for m in names:
         est = col(table, f"{m}_velocity")
         row = res["velocity"][names.index(m)]
-        rm = float(metrics.rmse(est, col(table, "velocity"), t=col(table, "t"), skip=0.5))
-        # the printed figure is the metric of the written columns
-        assert row["rmse"] == pytest.approx(rm, rel=1e-12)
+        tt = col(table, "t")
+        e = (est - col(table, "velocity"))[tt >= tt[0] + 0.5]   # the demo skips 0.5 s
+        # the printed figure is the RMSE of the written columns (plain numpy,
+        # not homodiff.metrics)
+        assert row["rmse"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=METRIC_SUM_RTOL)
     assert str(tmp_path / "e") in p2.stdout and "sihd2" in p2.stdout
     assert only_files(tmp_path / "e") == ["demo.csv"]
 

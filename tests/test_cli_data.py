@@ -10,7 +10,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from test_cli import SIHD2, col, homodiff, read, write_csv
+from test_cli import METRIC_SUM_RTOL, SIHD2, col, homodiff, read, write_csv
 
 import homodiff as hd  # a broken build fails collection (issue 17), it is not skipped
 
@@ -256,7 +256,8 @@ def test_compare_reads_ns_stamps_exactly_and_applies_the_duplicate_policy(tmp_pa
     first[[100, 2000]] = False
     tt = (ticks[first] - ticks[0]) / 1e9
     want = hd.differentiate(q[first], t=tt, method="bd").velocity
-    from homodiff import metrics
-    assert res["results"][0]["rmse"] == float(metrics.rmse(want, qd[first], t=tt,
-                                                           nan_policy="omit"))
+    # independent of homodiff.metrics: plain numpy over the samples with an estimate
+    e = want - qd[first]
+    e = e[np.isfinite(e)]
+    assert res["results"][0]["rmse"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=METRIC_SUM_RTOL)
     assert "2 duplicated" in res["time"]

@@ -10,6 +10,19 @@ from homodiff.sim import craft as C
 # central differences at h = 1e-4 s on motions of a few tenths of a hertz:
 # truncation h^2 |x'''| / 6 ~ 1e-9, rounding 1e-16 / 1e-4; margin x100
 FD_TOL = 1e-6
+# [M] §2.1: the winches' cable speed limit, 6000 rpm / 8 on a 75 mm drum.
+CABLE_SPEED_LIMIT = 5.9          # m/s
+# The cable speed is the exact rate l' = u.d' of the trajectory: the central
+# difference of the lengths at h = 1 ms may differ from it by its truncation
+# h^2 max|l(3)| / 6; max|l(3)| is bounded by the differences of the exact l''
+# over one step, times 2 (the jerk of the quintic motions jumps at their ends).
+FD_JERK_MARGIN = 2.0
+# Over one 1 ms step the motor speed changes by |q''| h, ~1e-6 of |q'| at the
+# stop: the position step stays below max |q'| h up to that.
+STEP_SPEED_SLACK = 1e-4
+# Poses and lengths computed twice by the same float formulas in another
+# grouping: a few ulps of metres.
+POSE_ATOL = 1e-12
 
 
 def shifted(t0):
@@ -26,6 +39,15 @@ def fine():
 @pytest.fixture(scope="module")
 def default_run():
     return C.simulate(70.0, seed=0)
+
+
+@pytest.fixture(scope="module")
+def lengths_of_trajectory(default_run):
+    """Cable lengths of the default trajectory by the inverse geometry alone
+    (no simulator), at the run's sample times."""
+    pose, _, _ = C.default_trajectory(default_run.t)
+    A, b = C.default_layout()
+    return C.inverse_geometry(pose[:, :3], pose[:, 3:], A, b)
 
 
 def central(y, h):
@@ -104,22 +126,54 @@ def test_equilibrium_at_rest_and_tension_limits(default_run):
     np.testing.assert_allclose(wt[:, 3:], -np.cross(ms, [0, 0, -C.G]), atol=1e-9)
     assert np.all(r.feasible)
     assert np.nanmin(r.tensions) >= p.t_min - 1e-9 and np.nanmax(r.tensions) <= p.t_max + 1e-9
-    assert r.summary()["max_cable_speed"] < 5.9            # [M] §2.1 cable speed limit
+    assert r.summary()["max_cable_speed"] < CABLE_SPEED_LIMIT
 
 
-def test_default_scenario_stops_at_60s_with_a_velocity_jump(default_run):
-    m = default_run.motors
-    assert m.position.shape == (8, 70001) and default_run.events == (60.0,)
+def test_max_cable_speed_is_that_of_the_trajectory(default_run, lengths_of_trajectory):
+    """The reported cable speed against central differences of the lengths
+    the inverse geometry gives (no rates of the simulator), away from the
+    abrupt stop at 60 s."""
+    r = default_run
+    h = r.params.h
+    fd = central(lengths_of_trajectory, h)
+    smooth = np.abs(r.t[1:-1] - 60.0) > 1.5 * h
+    jerk = np.max(np.abs(np.diff(r.length_accels, axis=0))) / h
+    tol = FD_JERK_MARGIN * h * h * jerk / 6
+    assert tol < 1e-6                                   # the check is tight: m/s
+    assert np.max(np.abs(fd[smooth] - r.length_rates[1:-1][smooth])) < tol
+    assert r.summary()["max_cable_speed"] == pytest.approx(np.max(np.abs(fd[smooth])), abs=tol)
+    assert r.summary()["max_cable_speed"] == np.max(np.abs(r.length_rates))
+
+
+def test_default_scenario_stops_at_60s_with_a_velocity_jump(default_run, lengths_of_trajectory):
+    r = default_run
+    m = r.motors
+    h = r.params.h
+    assert m.position.shape == (8, 70001) and r.events == (60.0,)
     k = np.searchsorted(m.t, 60.0)
     assert np.all(m.velocity[:, k:] == 0)
-    assert np.max(np.abs(m.velocity[:, k - 1])) > 0.1      # moving just before
-    assert np.all(np.abs(np.diff(m.position[:, k - 2:k + 2], axis=1)) < 1e-2)  # position continuous
-    # the platform crosses the seeds' 29-31 s window at constant speed
-    w = (default_run.t >= 29.0) & (default_run.t <= 31.0)
-    lin = default_run.twist[w, :3]          # (the angular velocity of constant Euler rates varies)
-    assert np.ptp(lin, axis=0).max() == 0 and np.abs(lin).max() > 0.01
-    # the eight motors all move (suspended crossed layout)
-    assert np.all(np.ptp(m.position, axis=1) > 0.5)
+    # moving just before: the exact cable rate of the pass
+    np.testing.assert_array_equal(m.velocity[:, k - 1], r.length_rates[k - 1] / r.params.drum_radius)
+    assert np.all(np.abs(m.velocity[:, k - 1]) > 0)
+    # position continuous: no step larger than the speed allows
+    steps = np.abs(np.diff(m.position[:, k - 2:k + 2], axis=1))
+    assert np.all(steps <= np.abs(m.velocity[:, k - 2:k + 1]).max() * h * (1 + STEP_SPEED_SLACK))
+    # the constant-speed pass ends exactly at the scenario's last pose (its
+    # path speed integrates to the whole path), and stays there
+    after = r.t >= 60.0
+    np.testing.assert_allclose(r.pose[after], np.broadcast_to(C._POSES[3], r.pose[after].shape),
+                               atol=POSE_ATOL, rtol=0)
+    # the platform crosses the seeds' 29-31 s window at constant speed, along the path
+    w = (r.t >= 29.0) & (r.t <= 31.0)
+    lin = r.twist[w, :3]          # (the angular velocity of constant Euler rates varies)
+    assert np.ptp(lin, axis=0).max() == 0 and np.abs(lin).max() > 0
+    path = np.subtract(C._POSES[3], C._POSES[2])[:3]
+    np.testing.assert_allclose(np.cross(lin[0], path), 0.0, atol=POSE_ATOL)
+    # every motor turns by what its cable length spans (suspended crossed layout)
+    np.testing.assert_allclose(np.ptp(m.position, axis=1),
+                               np.ptp(lengths_of_trajectory, axis=0) / r.params.drum_radius,
+                               rtol=POSE_ATOL)
+    assert np.all(np.ptp(m.position, axis=1) > 0)
 
 
 def test_encoder_model(default_run):

@@ -11,6 +11,19 @@ from homodiff.sim import pneumatic as P
 
 PRM = P.PneumaticParameters()
 
+# equilibrium() solves with fsolve at xtol = 1e-13 on pressures in bar: a
+# pressure is off by at most ~1e-13 * 7e5 Pa = 7e-8 Pa. The chamber rates
+# move by < 0.1 Pa/s per Pa of pressure at rest (measured 0.078), so they
+# are below 1e-8 Pa/s; the force S (pP - pN) is off by 4.5e-3 m^2 * 1.4e-7 Pa,
+# an acceleration < 1e-10 m/s^2 on the 17 kg load.
+REST_PRESSURE_RATE_TOL = 1e-8          # Pa/s
+REST_ACCEL_TOL = 1e-10                 # m/s^2
+# Held for 1 s at that acceleration: v < REST_ACCEL_TOL * 1 s, y < REST_ACCEL_TOL * (1 s)^2 / 2.
+REST_HOLD_S = 1.0
+# The std of n samples of noise is off by ~1/sqrt(2n) of itself (Gaussian
+# estimate; 25 000 samples: 0.45 %): 4 standard errors.
+NOISE_STD_SIGMAS = 4.0
+
 
 def quiet(**kw):
     """Parameters without perturbation oscillation nor sensor noise."""
@@ -52,13 +65,16 @@ def test_rest_equilibrium_is_a_fixed_point_and_holds():
     f = float(prm.f_ext(0.0))
     pP, pN, u = P.equilibrium(prm, 0.01, f)
     d = P.derivatives((0.01, 0.0, pP, pN), u, f, prm)
-    assert abs(d[1]) < 1e-9 and abs(d[2]) < 1e-3 and abs(d[3]) < 1e-3   # Pa/s, of 5e5 Pa
-    assert prm.area * (pP - pN) == pytest.approx(f, abs=1e-6)
-    r = P.simulate(5000, params=prm, control=False, u_open_loop=lambda t: u,
+    assert abs(d[1]) < REST_ACCEL_TOL
+    assert abs(d[2]) < REST_PRESSURE_RATE_TOL and abs(d[3]) < REST_PRESSURE_RATE_TOL
+    assert prm.area * (pP - pN) == pytest.approx(f, abs=REST_ACCEL_TOL * prm.mass)
+    n = int(round(REST_HOLD_S / prm.h))
+    r = P.simulate(n, params=prm, control=False, u_open_loop=lambda t: u,
                    initial=(0.01, 0.0, pP, pN))
     s = r.signal
-    assert np.max(np.abs(s.position - 0.01)) < 1e-9 and np.max(np.abs(s.velocity)) < 1e-8
-    assert np.max(np.abs(s.acceleration)) < 1e-6
+    assert np.max(np.abs(s.acceleration)) < REST_ACCEL_TOL
+    assert np.max(np.abs(s.velocity)) < REST_ACCEL_TOL * REST_HOLD_S
+    assert np.max(np.abs(s.position - 0.01)) < REST_ACCEL_TOL * REST_HOLD_S ** 2 / 2
 
 
 def test_closed_chamber_follows_the_polytropic_law():
@@ -114,7 +130,8 @@ def test_sensor_model_and_downsampling(run):
     lv = s.measured / step
     np.testing.assert_allclose(lv, np.round(lv), atol=1e-6)
     err = s.measured - s.position
-    assert abs(np.std(err) - np.sqrt(PRM.noise_sigma ** 2 + step ** 2 / 12)) < 0.1 * PRM.noise_sigma
+    want = np.sqrt(PRM.noise_sigma ** 2 + step ** 2 / 12)   # white noise + quantisation
+    assert abs(np.std(err) - want) < NOISE_STD_SIGMAS / np.sqrt(2 * err.size) * want
     d, dref = P.simulate(2000, seed=0).downsampled(0.2 * 1e-1)     # h2/10 on a short run
     assert d.n == 20 and d.h == pytest.approx(0.02)
     again = P.simulate(2000, seed=0).signal.measured

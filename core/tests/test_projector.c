@@ -56,6 +56,38 @@ static void test_sihd2_backward_difference(void)
     CHECK(ok, "sihd2 theta=0.75 inside SD is not the linear tracker");
 }
 
+/* SIHD-2 by hand through its three branches (docs/methods.md, SIHD-2 and the
+ * projector), not from the generator. alpha = 0.5, theta = 0, h = 1, k1 = 2,
+ * k2 = 1: l1 = k1 h = 2, l2 = k2 h^2 = 1; inside_1 <=> |e|^0.5 < 2 <=> |e| < 4,
+ * inside_2 <=> |e| < 1; E = inside_1.
+ *   z2+ = z2 + E h k2 |e|^0 N2,   z1+ = z1 + h (z2+ + k1 |e|^0.5 N1)
+ *   y0 = 0:     start (0, 0), e = 0 (inside both)
+ *   y1 = 0.25:  e = 0.25 inside both: N2 = e/l2, N1 = [e]^0.5/l1:
+ *               z2 = 0.25, z1 = 0 + (0.25 + 2 * 0.5 * 0.25) = 0.5
+ *   y2 = 2.5:   e = 2, inside_1 only: N2 = 1, k1 |e|^0.5 N1 = e:
+ *               z2 = 0.25 + 1 = 1.25, z1 = 0.5 + (1.25 + 2) = 3.75
+ *   y3 = 12.75: e = 9, outside SD: E = 0, N1 = 1, k1 |e|^0.5 = 6:
+ *               z2 = 1.25, z1 = 3.75 + (1.25 + 6) = 11
+ * Only the last step takes a power (sqrt 9 by the core's exp/log). */
+static void test_sihd2_hand_steps(void)
+{
+    static const double y[4] = {0.0, 0.25, 2.5, 12.75};
+    static const double w1[4] = {0.0, 0.5, 3.75, 11.0}, w2[4] = {0.0, 0.25, 1.25, 1.25};
+    hd_params_f64 p = hd_p64(HD_METHOD_SIHD2, 1.0, 2.0, 1.0, 1.0, 0.5, 0.0);
+    hd_diff_f64 d;
+    int k;
+    hd_diff_f64_init(&d, &p);
+    for (k = 0; k < 4; ++k) {
+        double z1, z2;
+        hd_diff_f64_step(&d, y[k], &z1, &z2);
+        /* exact but for the power of the last step: a few ulps */
+        CHECK(hd_close(z1, w1[k], 1e-15) && hd_close(z2, w2[k], 1e-15),
+              "sihd2 by hand, step %d: got %.17g %.17g, want %g %g", k, z1, z2, w1[k], w2[k]);
+    }
+    CHECK(d.diag.inside_sd == 3 && d.diag.inside_sd2 == 2, "sihd2 by hand: inside %llu %llu",
+          (unsigned long long)d.diag.inside_sd, (unsigned long long)d.diag.inside_sd2);
+}
+
 /* The flag E = inside_1: outside SD, SIHD-1 and SIHD-2 keep z2; SIDP does not. */
 static void test_flag(void)
 {
@@ -193,6 +225,7 @@ int main(void)
 {
     test_against_transcription();
     test_sihd2_backward_difference();
+    test_sihd2_hand_steps();
     test_flag();
     test_lockup();
     test_sihd2_bounds();

@@ -642,12 +642,86 @@ def note_values(res: dict) -> dict:
                     if xs:
                         v[f"om.{n}.{kind}.{hl}.v"] = num(xs[0]["ratio_v"])
                         v[f"om.{n}.{kind}.{hl}.a"] = num(xs[0]["ratio_a"])
+    _more_note_values(v, res)
     v["seconds"] = f"{res.get('seconds', math.nan):.0f}"
     la = res.get("machine", {}).get("load_average_1_5_15min")
     le = res.get("machine", {}).get("load_average_at_end")
     v["load.start"] = num(la[0], 2) if la else "n/a"
     v["load.end"] = num(le[0], 2) if le else "n/a"
     return v
+
+
+def _more_note_values(v: dict, res: dict) -> None:
+    """The figures the notes used to type by hand (issue 17). Keys:
+      run.commit                                  commit the run measured
+      c.METHOD.DTYPE.ns1min / .ns1max             one channel, range over repetitions, ns
+      fam.floor.DTYPE.min / .max                  family part's floor medians, ns
+      fam.sihd.inside_all.o2pct                   largest share inside all projectors
+                                                  at orders >= 2, in %
+      acc.problems                                number of accuracy problems
+      acc.maxlag                                  the lag search's bound, ms
+      acc.seedlag.late / .ahead / .total          E2D, SIDES, SIDP, SIDMP with the seeds'
+                                                  gains: (method, problem) pairs at the
+                                                  bound, late or ahead, of all
+      acc.lag.GROUP.min / .max                    per-estimator median lags, ms (GROUP:
+                                                  famahead = family taylor, filtering,
+                                                  sihd; famimplicit; linear = the
+                                                  order-matched peers)
+      om.vjump.margin.min / .max                  1 - ratio on vjump, orders 2-3, both h, %
+      om.2.h10.lagged / .lag.fam / .lag.lin       order 2 at 10 ms: problems where the
+                                                  homogeneous lag exceeds the linear one,
+                                                  and their median lags, ms
+    """
+    commit = (res.get("machine") or {}).get("git_commit")
+    if commit:
+        v["run.commit"] = str(commit)[:7]
+    c = res.get("c") or {}
+    for m in c.get("methods", []):
+        s = m["layouts"]["process_1ch"]["ns_per_sample"]
+        if isinstance(s, dict) and "min" in s:
+            v[f"c.{m['method']}.{m['dtype']}.ns1min"] = num(s["min"])
+            v[f"c.{m['method']}.{m['dtype']}.ns1max"] = num(s["max"])
+    fam = c.get("family") or {}
+    for dt in ("float64", "float32"):
+        fl = [_med(x["floor_ns"]) for x in fam.get("cases", []) if x["dtype"] == dt]
+        if fl:
+            v[f"fam.floor.{dt}.min"], v[f"fam.floor.{dt}.max"] = num(min(fl)), num(max(fl))
+    sh = [x["share_inside_all"] for x in fam.get("cases", [])
+          if x["scheme"] == "sihd" and x["order"] >= 2 and x.get("share_inside_all") is not None]
+    if sh:
+        v["fam.sihd.inside_all.o2pct"] = num(100 * max(sh), 2)
+    acc = res.get("accuracy")
+    if not acc:
+        return
+    rows = [r for r in acc["rows"] if "rmse" in r]
+    v["acc.problems"] = str(len(acc["problems"]))
+    bound = acc.get("max_lag_s")
+    seed = [_med(r["lag"]) for r in rows if r.get("params_kind") == "seed"
+            and r["estimator"] in ("homodiff e2d", "homodiff sides", "homodiff sidp", "homodiff sidmp")]
+    seed = [x for x in seed if x == x]
+    if seed and bound:
+        v["acc.maxlag"] = num(1e3 * bound)
+        v["acc.seedlag.late"] = str(sum(x >= bound * (1 - 1e-9) for x in seed))
+        v["acc.seedlag.ahead"] = str(sum(x <= -bound * (1 - 1e-9) for x in seed))
+        v["acc.seedlag.total"] = str(len(seed))
+    groups = {"famahead": lambda e: e.startswith("family ") and not e.startswith("family implicit"),
+              "famimplicit": lambda e: e.startswith("family implicit"),
+              "linear": lambda e: e in {p for ps in LINEAR_PEERS.values() for p in ps}}
+    for g, sel in groups.items():
+        meds = [_nanmedian([_med(r["lag"]) for r in rows if r["estimator"] == e])
+                for e in sorted({r["estimator"] for r in rows if sel(r["estimator"])})]
+        meds = [x for x in meds if x == x]
+        if meds:
+            v[f"acc.lag.{g}.min"], v[f"acc.lag.{g}.max"] = num(1e3 * min(meds)), num(1e3 * max(meds))
+    om = order_matched(acc)
+    vj = [100 * (1 - x["ratio_v"]) for x in om if x["kind"] == "vjump" and x["ratio_v"] == x["ratio_v"]]
+    if vj:
+        v["om.vjump.margin.min"], v["om.vjump.margin.max"] = num(min(vj), 2), num(max(vj), 2)
+    xs = [x for x in om if x["order"] == 2 and x["h"] == 1e-2 and x["fam_v"] and x["lin_v"]]
+    if xs:
+        v["om.2.h10.lagged"] = str(sum(_med(x["fam_v"]["lag"]) > _med(x["lin_v"]["lag"]) for x in xs))
+        v["om.2.h10.lag.fam"] = num(1e3 * _nanmedian([_med(x["fam_v"]["lag"]) for x in xs]))
+        v["om.2.h10.lag.lin"] = num(1e3 * _nanmedian([_med(x["lin_v"]["lag"]) for x in xs]))
 
 
 def fill_notes(text: str, res: dict) -> str:

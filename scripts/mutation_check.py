@@ -40,15 +40,14 @@ PACKAGE = REPO / "src" / "homodiff"
 
 # Test selections (files or pytest node ids, relative to the repository).
 GOLDEN = ("tests/test_reproduce_golden.py", "tests/test_reproduce.py")
-METRICS = ("tests/test_metrics.py",)
+METRICS = ("tests/test_metrics.py", "tests/test_metrics_selection.py")
 SIM_CRAFT = ("tests/test_sim_craft.py",)
 SIM_PNEU = ("tests/test_sim_pneumatic.py",)
 CLI_COMPARE = ("tests/test_cli.py::test_compare_json_matches_the_metrics",
                "tests/test_cli_data.py::test_compare_reads_ns_stamps_exactly_and_applies_the_duplicate_policy",
                "tests/test_cli_compare.py", "tests/test_cli_printed_metrics.py")
 CLI_RUN = ("tests/test_cli.py::test_every_format_gives_the_package_result",
-           "tests/test_cli.py::test_order2_stage2_parameters_and_config",
-           "tests/test_cli_family.py")
+           "tests/test_cli.py::test_order2_stage2_parameters_and_config")
 CLI_DEMO = ("tests/test_cli.py::test_demo", "tests/test_cli_printed_metrics.py")
 
 

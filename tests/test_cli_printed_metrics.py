@@ -128,3 +128,24 @@ def test_printed_table_shows_the_same_figures(case):
     assert float(row["lag_s"]) == pytest.approx(LAG * H, rel=PRINTED_RTOL)
     n_sel = int(case["mask"].sum())
     assert f"metrics on {n_sel} of {N} samples" in case["text"]
+
+
+def test_window_on_integer_stamps_is_in_the_file_clock(tmp_path):
+    # integer millisecond stamps from 100 000 ms: --window 100.5 101.5 is in
+    # seconds of that clock, i.e. 0.5 s to 1.5 s after the first row
+    n = 2000
+    ms = 100_000 + np.arange(n, dtype=np.int64)
+    t_rel = 1e-3 * np.arange(n)
+    est = np.cos(3.0 * t_rel)
+    est[0] = 0.0
+    q = np.concatenate([[0.0], np.cumsum(est[1:] * 1e-3)])
+    ref = np.zeros(n)
+    pq.write_table(pa.table({"t": ms, "q": q, "qd": ref}), tmp_path / "s.parquet")
+    p = homodiff("compare", "s.parquet", "-c", "q", "-r", "qd", "--methods", "bd",
+                 "--time-unit", "ms", "--window", "100.5", "101.5", "--json", cwd=tmp_path, check=0)
+    row = json.loads(p.stdout)["results"][0]
+    bd = np.concatenate([[0.0], np.diff(q) / 1e-3])
+    mask = (ms >= 100_500) & (ms <= 101_500)              # 1001 rows
+    assert mask.sum() == 1001
+    assert row["rmse"] == pytest.approx(np.sqrt(np.mean(bd[mask] ** 2)), rel=SUM_RTOL)
+    assert row["max_error"] == pytest.approx(np.max(np.abs(bd[mask])), rel=SUM_RTOL)

@@ -961,6 +961,19 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
     return _inputs.wrap_result(res, wrap)
 
 
+def _causal(causal: Any) -> bool:
+    """The ``causal`` keyword checked (a bool)."""
+    if not isinstance(causal, (bool, np.bool_)):
+        raise TypeError(f"causal must be True (real time) or False (offline), got {causal!r}")
+    return bool(causal)
+
+
+def _offline_call(fn, y, h, t, axis, state, out, kwargs: dict, caller: str) -> DiffResult:
+    """``fn(..., causal=False)``: the two passes of homodiff.offline."""
+    from . import offline as _offline
+    return _offline.run_offline(fn, y, h, t, axis, state, out, kwargs, caller)
+
+
 def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
                   lambda1: float | None = None, lambda2: float | None = None,
                   alpha: float | None = None, mu: float | None = None,
@@ -968,7 +981,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
                   out: tuple[np.ndarray, ...] | None = None, order: int = 1,
                   gains: Any = None, L: float | None = None, omega: float | None = None,
                   amplitude: float | None = None, flags: bool = True, n_filter: int = 0,
-                  r: float | None = None) -> DiffResult:
+                  r: float | None = None, causal: bool = True) -> DiffResult:
     r"""Derivatives of sampled signals by a discretized differentiator.
 
     Two families of methods share this entry point:
@@ -1079,6 +1092,15 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         strided view), the result is computed into a temporary and copied:
         still correct, but slower than not passing ``out``. A bad ``out``
         raises before anything is computed and writes nothing.
+    causal : bool, optional
+        True (default): each estimate uses the samples up to its own only
+        (real time; it lags). False: the offline, zero-lag estimate from the
+        whole record (homodiff.offline; docs/methods.md, "Offline mode"):
+        the method run forwards and over the time-reversed record, combined
+        so that the lags cancel, every output at its own sample's time.
+        Same NaN and timestamp rules; ``state=`` is refused (no chunks);
+        ``result.state`` is the forward pass's final state. Without gains,
+        the seeds' methods are tuned on offline estimates.
 
     Returns
     -------
@@ -1149,6 +1171,11 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         fp = _fparams.resolve(method, order=order, alpha=alpha, gains=gains, L=L,
                               omega=omega, amplitude=amplitude, theta=theta, flags=flags,
                               n_filter=n_filter, r=r)
+        if not _causal(causal):
+            return _offline_call(differentiate, y, h, t, axis, state, out, dict(
+                method=method, alpha=alpha, theta=theta, order=order, gains=gains, L=L,
+                omega=omega, amplitude=amplitude, flags=flags, n_filter=n_filter, r=r),
+                "differentiate")
         from .family.batch import run as _family_run
 
         return _family_run(y, h, t, axis, state, fp, out)
@@ -1168,9 +1195,17 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         from .tune import default_params
         p, tuned = default_params(y, h, t=t, method=method.strip().lower(),
                                   axis=-1 if axis is None else axis, state=state,
-                                  alpha=alpha, theta=theta, mu=mu)
+                                  alpha=alpha, theta=theta, mu=mu,
+                                  **({} if _causal(causal) else {"causal": False}))
         lambda1, lambda2, alpha, mu = p["lambda1"], p["lambda2"], p["alpha"], p["mu"]
         theta = p.get("theta", theta)
+    if not _causal(causal):
+        res = _offline_call(differentiate, y, h, t, axis, state, out, dict(
+            method=method, lambda1=lambda1, lambda2=lambda2, alpha=alpha, mu=mu,
+            theta=theta), "differentiate")
+        if tuned is not None:
+            res.__dict__["tuning"] = tuned
+        return res
 
     def setup(hv: Any) -> tuple:
         return _diff_setup(method, lambda1, lambda2, alpha, mu, theta, hv)
@@ -1183,7 +1218,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
 
 def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
             axis: int | None = None, state: State | None = None,
-            out: tuple[np.ndarray, ...] | None = None) -> DiffResult:
+            out: tuple[np.ndarray, ...] | None = None, causal: bool = True) -> DiffResult:
     """Higher derivatives by a cascade of second-order differentiators.
 
     Stages may also be family methods of any order (``dict(method="taylor",
@@ -1214,6 +1249,9 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
         parameters it uses (``lambda1, lambda2, alpha, mu, theta``, as in
         :func:`differentiate`; one it does not read is refused, named with
         its stage). The sampling period is common.
+    causal : bool, optional
+        False: the offline, zero-lag estimate of every derivative from the
+        whole record, as in :func:`differentiate`.
 
     Returns
     -------
@@ -1245,6 +1283,8 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
 
     from .family import cascade as _fcascade  # (the family imports this module)
 
+    if not _causal(causal):
+        return _offline_call(cascade, y, h, t, axis, state, out, {"stages": stages}, "cascade")
     if _fcascade.is_mixed(stages):  # family stages of any order (family/cascade.py)
         if out is not None:
             raise ValueError("out= is not supported by a cascade with family stages")

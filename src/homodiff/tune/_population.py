@@ -10,6 +10,8 @@ and :func:`evaluate_losses` another backend for its methods.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import threading
 from typing import Callable
@@ -48,7 +50,37 @@ def _method_id(method: str) -> int:
     return METHODS.index(method)
 
 
+# True while homodiff.tune(causal=False) runs: every evaluation below returns
+# the offline (zero-lag) estimates of homodiff.offline.population.
+_OFFLINE = contextvars.ContextVar("homodiff_tune_offline", default=False)
+
+
+@contextlib.contextmanager
+def offline_mode(on: bool):
+    """Within the block, the evaluations give offline estimates if ``on``."""
+    token = _OFFLINE.set(bool(on))
+    try:
+        yield
+    finally:
+        _OFFLINE.reset(token)
+
+
+def _offline(run: Callable, y2: np.ndarray, hk) -> tuple:
+    """``run(y2, hk) -> (z0, z1)`` as offline estimates (homodiff.offline)."""
+    from ..offline import population
+    return population(run, y2, hk)
+
+
 def _run(mid: int, h: float, sets: np.ndarray, y2: np.ndarray, hk: np.ndarray) -> np.ndarray:
+    if _OFFLINE.get():
+        z0, z1 = _offline(lambda yy, hh: tuple(_run_causal(
+            mid, h, sets, yy, np.empty(0) if hh is None else hh)), y2, hk if hk.size else None)
+        return np.stack([z0, z1])
+    return _run_causal(mid, h, sets, y2, hk)
+
+
+def _run_causal(mid: int, h: float, sets: np.ndarray, y2: np.ndarray,
+                hk: np.ndarray) -> np.ndarray:
     out = np.empty((2, sets.shape[0] * y2.shape[0], y2.shape[1]), dtype=np.float64)
     _core.process_population(mid, h, sets, y2, hk, out)
     return out.reshape(2, sets.shape[0], y2.shape[0], y2.shape[1])
@@ -148,6 +180,9 @@ def evaluate_family(rows: np.ndarray, y, h_k=None) -> tuple[np.ndarray, np.ndarr
     its own native threads)."""
     from ..family.batch import evaluate as fam_eval
     y2 = np.atleast_2d(np.asarray(y, dtype=np.float64))
+    if _OFFLINE.get():
+        with offline_mode(False):
+            return _offline(lambda yy, hh: evaluate_family(rows, yy, hh), y2, h_k)
     z1 = np.empty((rows.shape[0],) + y2.shape)
     z2 = np.empty_like(z1)
     for c in range(y2.shape[0]):

@@ -231,7 +231,7 @@ def _resolve_objective(objective: str, reference, method: str | None = None) -> 
 def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT_METHOD,
          order: int | None = None, objective: str = "auto", cutoff: float | None = None,
          reference: Any = None, budget: int | None = None, axis: int = -1,
-         **fixed: Any) -> TuneResult:
+         causal: bool = True, **fixed: Any) -> TuneResult:
     """Gains of a differentiator from the data.
 
     Searches the scale-free form of the gains (``omega``, ``alpha``,
@@ -280,6 +280,10 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
         a few hundred; at least 8).
     axis : int
         Axis of the samples.
+    causal : bool
+        False: the estimates evaluated are the offline ones of
+        ``differentiate(..., causal=False)`` (homodiff.offline); the result's
+        ``info["causal"]`` says which.
     **fixed
         Pinned values: ``alpha``, ``theta``, ``omega`` (rad/s),
         ``amplitude`` (A), ``mu`` (default 1).
@@ -295,6 +299,14 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
         a bad budget, order, objective, method or pinned value (the message
         names it). Nothing is returned then.
     """
+    if causal is not True:  # the same search, every evaluation offline
+        from ..differentiators import _causal
+        from ._population import offline_mode
+        with offline_mode(not _causal(causal)):
+            res = tune(y, h, t=t, method=method, order=order, objective=objective,
+                       cutoff=cutoff, reference=reference, budget=budget, axis=axis, **fixed)
+        res.info["causal"] = bool(causal)
+        return res
     t0 = time.perf_counter()
     if h is None and t is None:
         raise TypeError("tune() needs the sampling period h or the timestamps t")
@@ -434,7 +446,7 @@ def tune(y: Any, h: float | None = None, *, t: Any = None, method: str = DEFAULT
                       scale_free=space.scale_free(point), history=history, info=info)
 
 
-_TUNE_OPTIONS = ("objective", "cutoff", "reference", "budget")
+_TUNE_OPTIONS = ("objective", "cutoff", "reference", "budget", "causal")
 
 
 def default_params(y: Any, h: float | None = None, *, t: Any = None,

@@ -1,0 +1,370 @@
+"""Offline (zero-lag) estimates from a whole record: ``causal=False``.
+
+Every causal differentiator of the package lags: its output at ``t_k`` is,
+to first order, the derivative at ``t_k - d`` (``d`` depends on the method,
+its gains and the signal; docs/methods.md, "Offline mode"). A record held
+as a whole can also be read backwards. The offline estimate is
+
+    D_i(t_k) = ( F_i(t_k) + (-1)^i B_i(t_k) ) / 2,
+
+with ``F`` the causal method run forwards and ``B`` the same method run
+over the time-reversed record (``y(-t)``, whose i-th derivative is
+``(-1)^i y^(i)``), mapped back to forward time. For a linear method with
+frequency response ``H(w)`` the backward pass has ``conj(H(w))``, so the
+combination has the real response ``Re H(w)``: zero phase, no lag, and any
+constant time offset of the outputs (the predictions at ``t_k + h`` of the
+semi-implicit schemes, the ``t_k - h/2`` of a backward difference) cancels
+as well. This is the two-filter form of a fixed-interval smoother
+(Fraser and Potter 1969) with equal weights, which is what two runs of the
+same differentiator have. The measurements behind the choice are in
+docs/methods.md and docs/benchmarks.md.
+
+The start-up transient of each pass (default start ``z_0 = y_0``, higher
+states 0) is run off the record: each pass first runs over
+``EDGE_SAMPLES`` samples of the point reflection of the record about its
+first sample (``2 y_0 - y_j`` at ``2 t_0 - t_j``, continuous in value and
+slope), whose outputs are discarded.
+
+:class:`TwoPass` is the engine. It reads its samples from a *source* by row
+ranges (an array, or :class:`Spool`, a temporary file filled chunk by chunk)
+and keeps the forward outputs in a *store* (an array, or a temporary file),
+so that a record of any length runs in memory bounded by the chunk: the
+forward pass over chunks in order, the backward pass over chunks from the
+end with each chunk reversed, the combination written in place. Both passes
+carry the state over chunks (bitwise the same as one pass), and the
+extension and the combination are per sample, so the result does not
+depend on the chunk size (tested).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from typing import Any, Callable
+
+import numpy as np
+
+#: Samples of the reflected extension run before each pass (fewer for a
+#: shorter record: all but one sample). Long enough for the start-up
+#: transient of a tuned differentiator to die out (at h = 1 ms, 2 s); a
+#: fixed count so that the cost over a long record stays 2 passes.
+EDGE_SAMPLES = 2048
+
+_F64 = np.dtype(np.float64)
+
+
+# ------------------------------------------------------------ sources and stores
+
+class ArraySource:
+    """Samples held in memory: ``y`` (C, n) float64, ``t`` (n,) or None."""
+
+    def __init__(self, y: np.ndarray, t: np.ndarray | None):
+        self.y, self.t = y, t
+        self.rows = y.shape[1]
+        self.channels = y.shape[0]
+
+    def read(self, a: int, b: int):
+        return self.y[:, a:b], (None if self.t is None else self.t[a:b])
+
+
+class Spool:
+    """A temporary file of rows ``[t,] y_0 ... y_{C-1}`` (float64), written
+    in order by :meth:`push` and read back by row ranges (either way), so a
+    stream that can be read only once (a pipe) can be run offline. Only the
+    rows asked for are in memory. Removed by :meth:`close`."""
+
+    def __init__(self, channels: int, timed: bool, folder: str):
+        self.channels = channels
+        self.timed = timed
+        self.width = channels + (1 if timed else 0)
+        self.path = os.path.join(folder, "samples.f64")
+        self.f = open(self.path, "w+b")
+        self.rows = 0
+
+    def push(self, y: np.ndarray, t: np.ndarray | None) -> None:
+        """Append ``y`` (C, m) (and its times ``t`` (m,))."""
+        y = np.asarray(y, dtype=np.float64).reshape(self.channels, -1)
+        block = np.vstack([t[None, :], y]) if self.timed else y
+        self.f.seek(self.rows * self.width * 8)
+        np.ascontiguousarray(block.T).tofile(self.f)
+        self.rows += y.shape[1]
+
+    def read(self, a: int, b: int):
+        self.f.seek(a * self.width * 8)
+        block = np.fromfile(self.f, dtype=_F64, count=(b - a) * self.width)
+        block = block.reshape(b - a, self.width).T
+        if self.timed:
+            return np.ascontiguousarray(block[1:]), np.ascontiguousarray(block[0])
+        return np.ascontiguousarray(block), None
+
+    def close(self) -> None:
+        self.f.close()
+
+
+class ArrayStore:
+    """Outputs held in memory, (K, C, n)."""
+
+    def __init__(self, outputs: int, channels: int, rows: int):
+        self.a = np.empty((outputs, channels, rows), dtype=np.float64)
+
+    def write(self, a: int, d: np.ndarray) -> None:
+        self.a[:, :, a:a + d.shape[2]] = d
+
+    def read(self, a: int, b: int) -> np.ndarray:
+        return self.a[:, :, a:b]
+
+
+class FileStore:
+    """Outputs in a temporary file, row-major (row, output, channel)."""
+
+    def __init__(self, outputs: int, channels: int, folder: str, name: str = "outputs.f64"):
+        self.k, self.c = outputs, channels
+        self.f = open(os.path.join(folder, name), "w+b")
+
+    def write(self, a: int, d: np.ndarray) -> None:
+        self.f.seek(a * self.k * self.c * 8)
+        np.ascontiguousarray(np.moveaxis(d, 2, 0)).tofile(self.f)
+
+    def read(self, a: int, b: int) -> np.ndarray:
+        self.f.seek(a * self.k * self.c * 8)
+        d = np.fromfile(self.f, dtype=_F64, count=(b - a) * self.k * self.c)
+        return np.ascontiguousarray(np.moveaxis(d.reshape(b - a, self.k, self.c), 0, 2))
+
+    def close(self) -> None:
+        self.f.close()
+
+
+# ------------------------------------------------------------ the combination
+
+def signs(outputs: int) -> np.ndarray:
+    """(-1)^i for the outputs z_0 ... z_{K-1}: the i-th derivative of y(-t)."""
+    return np.array([(-1.0) ** i for i in range(outputs)])
+
+
+def combine(fwd: np.ndarray, bwd: np.ndarray) -> np.ndarray:
+    """(F + (-1)^i B) / 2 per output i (axis 0), ``bwd`` already in forward
+    time order; where one pass has no estimate (NaN: before its first
+    accepted sample) the other one's."""
+    s = signs(fwd.shape[0]).reshape((-1,) + (1,) * (fwd.ndim - 1))
+    b = s * bwd
+    out = 0.5 * (fwd + b)
+    nf, nb = np.isnan(fwd), np.isnan(b)
+    if nf.any() or nb.any():
+        out = np.where(nf, b, np.where(nb, fwd, out))
+    return out
+
+
+def _reflect(yb: np.ndarray, tb: Any):
+    """Point reflection about the first sample of ``yb`` (C, m+1) (and
+    ``tb``): the m samples ``2 y_0 - y_j`` at ``2 t_0 - t_j``, j = m ... 1
+    (in increasing time)."""
+    y_ext = 2.0 * yb[:, :1] - yb[:, :0:-1]
+    t_ext = None if tb is None else (tb[0] + tb[0]) - tb[:0:-1]
+    return y_ext, t_ext
+
+
+# ------------------------------------------------------------ the engine
+
+class TwoPass:
+    """The offline estimate of one causal method over a source of samples.
+
+    ``step(y (C, m), t (m,) or None, state) -> (outputs (K, C, m), state)``
+    runs the causal method over a block from ``state`` (None: the default
+    start); :func:`stepper` builds it from ``differentiate``/``cascade``
+    keywords. ``store`` receives the forward outputs and then the combined
+    ones. ``chunk`` rows are in memory at a time."""
+
+    def __init__(self, step: Callable, source, store, chunk: int):
+        if chunk < 1:
+            raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+        self.step, self.src, self.store, self.chunk = step, source, store, int(chunk)
+        self.last_state = None  # the forward pass's final state (diagnostics)
+
+    def _warm(self, yb: np.ndarray, tb: Any):
+        """The state after the reflected extension of ``(yb, tb)``'s start."""
+        if yb.shape[1] < 2:
+            return None
+        y_ext, t_ext = _reflect(yb, tb)
+        _, st = self.step(y_ext, t_ext, None)
+        return st
+
+    def run(self) -> None:
+        n, c = self.src.rows, self.chunk
+        if n == 0:
+            return
+        m = min(n - 1, EDGE_SAMPLES)
+        # forward
+        yb, tb = self.src.read(0, m + 1)
+        st = self._warm(yb, tb)
+        for a in range(0, n, c):
+            b = min(n, a + c)
+            y, t = self.src.read(a, b)
+            d, st = self.step(y, t, st)
+            self.store.write(a, d)
+        self.last_state = st
+        # backward: the record reversed in time (t -> -t), chunks from the end
+        yb, tb = self.src.read(n - 1 - m, n)
+        st = self._warm(yb[:, ::-1], None if tb is None else -tb[::-1])
+        for b in range(n, 0, -c):
+            a = max(0, b - c)
+            y, t = self.src.read(a, b)
+            d, st = self.step(y[:, ::-1], None if t is None else -t[::-1], st)
+            self.store.write(a, combine(self.store.read(a, b), d[:, :, ::-1]))
+
+
+def stepper(fn: Callable, h: Any, kwargs: dict) -> Callable:
+    """The block step of ``fn`` (``homodiff.differentiate`` or ``cascade``,
+    causal) with ``kwargs``: samples last, timestamps ``t`` or period ``h``."""
+
+    def step(y, t, state):
+        kw = dict(kwargs)
+        if t is None:
+            kw["h"] = h
+        else:
+            kw["t"] = t
+        res = fn(np.ascontiguousarray(y), axis=-1, state=state, **kw)
+        d = res.derivatives
+        d = np.asarray(d) if isinstance(d, np.ndarray) else np.stack(d)
+        return d, res.state
+    return step
+
+
+class TempFolder:
+    """A temporary folder removed on close (also after an error)."""
+
+    def __init__(self, prefix: str = "homodiff-offline-", folder: str | None = None):
+        self.path = tempfile.mkdtemp(prefix=prefix, dir=folder)
+
+    def close(self) -> None:
+        shutil.rmtree(self.path, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# ------------------------------------------------------------ the API path
+
+def _relative_time(t: Any, n: int):
+    """``t`` for the passes: float seconds as given, timestamps as
+    timedelta64 since the first one (exact integers, negatable)."""
+    from . import _inputs
+    t = _inputs.as_timestamps(t)
+    arr = np.asarray(t)
+    if arr.ndim != 1 or arr.shape[0] != n:
+        raise ValueError(f"t must be one-dimensional with one time per sample ({n}), "
+                         f"got shape {arr.shape}")
+    if arr.dtype.kind in "mM":
+        return arr - arr[0] if n else arr
+    if arr.dtype.kind not in "iuf" or arr.dtype == np.bool_:
+        raise ValueError(f"t must hold real numbers or timestamps, got dtype {arr.dtype}")
+    return arr.astype(np.float64)
+
+
+def run_offline(fn: Callable, y: Any, h: Any, t: Any, axis: Any, state: Any, out: Any,
+                kwargs: dict, caller: str):
+    """``fn(y, ..., causal=False)``: the whole record in memory, one chunk."""
+    from . import _inputs
+    if state is not None:
+        raise ValueError(f"state: {caller}(causal=False) reads the whole record (forwards "
+                         "and backwards) and takes no state; carry a state over chunks "
+                         "with causal=True, or run a long file with homodiff.offline.TwoPass "
+                         "(the CLI's `homodiff run --offline`)")
+    if h is None and t is None and not _inputs._is_pandas(y):
+        raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
+    if h is not None and t is not None:
+        raise TypeError(f"{caller}() takes either h or t, not both")
+    y, t, axis, wrap = _inputs.prepare(y, h, t, axis, out, caller)
+    arr = np.asarray(y)
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"y must hold real numbers, got dtype {arr.dtype}")
+    ax = -1 if axis is None else int(axis)
+    if not -arr.ndim <= ax < max(arr.ndim, 1):
+        raise ValueError(f"axis {axis} is out of range for y of {arr.ndim} dimensions")
+    moved = np.moveaxis(np.asarray(arr, dtype=np.float64), ax, -1)
+    chan, n = moved.shape[:-1], moved.shape[-1]
+    y2 = np.ascontiguousarray(moved.reshape(-1, n))
+    tt = None if t is None else _relative_time(t, n)
+    step = stepper(fn, h, kwargs)
+    if n == 0:  # the causal call says what an empty input gives
+        res = fn(y2, axis=-1, **({"h": h} if t is None else {"t": tt}), **kwargs)
+        return _inputs.wrap_result(res, wrap)
+    src = ArraySource(y2, tt)
+    probe, _ = step(y2[:, :1], None if tt is None else tt[:1], None)  # outputs, checks
+    store = ArrayStore(probe.shape[0], y2.shape[0], n)
+    eng = TwoPass(step, src, store, n)
+    eng.run()
+    d = store.a.reshape((store.a.shape[0],) + chan + (n,))
+    d = np.moveaxis(d, -1, ax % max(arr.ndim, 1) + 1) if arr.ndim > 1 else d
+    derivs = tuple(d)
+    if out is not None:
+        outs = tuple(out)
+        if len(outs) != len(derivs):
+            raise ValueError(f"out must hold {len(derivs)} arrays (one per output), "
+                             f"got {len(outs)}")
+        for o, v in zip(outs, derivs):
+            if not isinstance(o, np.ndarray) or o.shape != v.shape or o.dtype != np.float64:
+                raise ValueError(f"out: each array must be float64 shaped {v.shape}")
+        for o, v in zip(outs, derivs):
+            np.copyto(o, v)
+        derivs = outs
+    from .differentiators import DiffResult
+    res = object.__new__(DiffResult)
+    res.__dict__.update(position=derivs[0], velocity=derivs[1],
+                        acceleration=derivs[2] if len(derivs) > 2 else None,
+                        derivatives=d if out is None else derivs, state=eng.last_state,
+                        _health_src=(y2, h if tt is None else _dt_seconds(tt),
+                                     store.a))
+    res.__dict__["causal"] = False
+    return _inputs.wrap_result(res, wrap)
+
+
+def _dt_seconds(tt: np.ndarray) -> np.ndarray:
+    """Per-sample periods in seconds (the health check's ``dt``)."""
+    if tt.dtype.kind == "m":
+        d = np.diff(tt) / np.timedelta64(1, "s")
+    else:
+        d = np.diff(tt)
+    return np.concatenate(([d[0] if d.size else 1.0], d)).astype(np.float64)
+
+
+# ------------------------------------------------------------ populations (tuner)
+
+def population(evaluate: Callable, y2: np.ndarray, h_k: np.ndarray | None):
+    """Offline estimates of a population evaluation (the tuner's).
+
+    ``evaluate(y (C, m), h_k (m,) or None) -> (z0, z1)`` runs many parameter
+    sets from the default start, shaped (..., C, m). The reflected
+    extension is prepended to the record (one fresh run over both is the
+    same as the extension, then the record with its state), forwards and
+    reversed; returns the combined (z0, z1) over the record."""
+    y2 = np.atleast_2d(np.asarray(y2, dtype=np.float64))
+    n = y2.shape[1]
+    m = min(max(n - 1, 0), EDGE_SAMPLES)
+
+    def one(y, hk):
+        ext, _ = _reflect(y[:, :m + 1], None)
+        full = np.ascontiguousarray(np.concatenate([ext, y], axis=1))
+        hkf = None
+        if hk is not None:
+            # extension sample i (i = 0 .. m-1) mirrors sample j = m - i; its
+            # period is the one after j in forward order, hk[j + 1]
+            pe = np.concatenate((hk[m:m + 1], hk[m:1:-1])) if m else hk[:0]
+            hkf = np.ascontiguousarray(np.concatenate([pe, hk]))
+            hkf[m] = hk[1] if n > 1 else hkf[m]
+        z0, z1 = evaluate(full, hkf)
+        return z0[..., m:], z1[..., m:]
+
+    f0, f1 = one(y2, h_k)
+    hk_rev = None
+    if h_k is not None:
+        hk_rev = np.empty_like(h_k)
+        hk_rev[0] = h_k[-1]
+        hk_rev[1:] = h_k[:0:-1]  # reversed: sample j's period is the one after it
+    b0, b1 = one(np.ascontiguousarray(y2[:, ::-1]), hk_rev)
+    fwd = np.stack([f0, f1])
+    bwd = np.stack([b0[..., ::-1], b1[..., ::-1]])
+    out = combine(fwd, bwd)
+    return out[0], out[1]

@@ -179,6 +179,7 @@ class TwoPass:
             raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
         self.step, self.src, self.store, self.chunk = step, source, store, int(chunk)
         self.last_state = None  # the forward pass's final state (diagnostics)
+        self.warm_state = None  # its state after the extension (None: none run)
 
     def _warm(self, yb: np.ndarray, tb: Any):
         """The state after the reflected extension of ``(yb, tb)``'s start."""
@@ -195,7 +196,7 @@ class TwoPass:
         m = min(n - 1, EDGE_SAMPLES)
         # forward
         yb, tb = self.src.read(0, m + 1)
-        st = self._warm(yb, tb)
+        st = self.warm_state = self._warm(yb, tb)
         for a in range(0, n, c):
             b = min(n, a + c)
             y, t = self.src.read(a, b)

@@ -23,7 +23,7 @@ CONFIG_KEYS = {
     # time
     "h", "time", "time_unit", "duplicates",
     # columns, processing
-    "columns", "column", "chunk_size", "max_lag",
+    "columns", "column", "chunk_size", "max_lag", "offline",
 }
 
 
@@ -88,6 +88,8 @@ def _check(cfg: dict, path: str) -> None:
         v = cfg.get(k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
             raise UsageError(f"{k} ({path}): must be an integer, got {v!r}")
+    if "offline" in cfg and not isinstance(cfg["offline"], bool):
+        raise UsageError(f"offline ({path}): must be true or false, got {cfg['offline']!r}")
     s2 = cfg.get("stage2")
     if s2 is not None:
         if not isinstance(s2, dict):

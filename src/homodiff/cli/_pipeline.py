@@ -513,11 +513,17 @@ def collect(reader, *, columns: list[str], time_col: str | None, time_unit: str 
 def run_pipeline(reader, writer, *, columns: list[str], stages: list[dict],
                  time_col: str | None, h: float | None, time_unit: str | None,
                  duplicates: str, chunk_rows: int, plot: bool,
-                 progress: bool, family: bool = False, _channel=None) -> RunResult:
+                 progress: bool, family: bool = False, causal: bool = True,
+                 _channel=None) -> RunResult:
     """Read ``reader`` chunk by chunk, add ``<col>_velocity`` (and
     ``_acceleration``, ``_d3``, ...: :func:`derivative_suffixes`) columns,
     write them with ``writer``. ``family``: ``stages`` is one family
-    differentiator. The caller commits or aborts the writer."""
+    differentiator. ``causal=False``: the offline estimates
+    (:func:`run_offline`). The caller commits or aborts the writer."""
+    if not causal:
+        return run_offline(reader, writer, columns=columns, stages=stages, time_col=time_col,
+                           h=h, time_unit=time_unit, duplicates=duplicates,
+                           chunk_rows=chunk_rows, plot=plot, progress=progress, family=family)
     import pyarrow as pa
     from ..io import InputError
     from tqdm import tqdm
@@ -584,3 +590,205 @@ def run_pipeline(reader, writer, *, columns: list[str], stages: list[dict],
     finally:
         bar.close()
     return RunResult(rows, channels, axis, _time.perf_counter() - started, dec)
+
+
+# ------------------------------------------------------------ offline (two passes)
+
+class _OfflineSink:
+    """The reading pass of :func:`run_offline`: every column's samples (after
+    the duplicate policy) go to one :class:`homodiff.offline.Spool`, and each
+    row's "derivative" columns receive the index of its sample in the spool
+    (exact in float64 below 2^53), replaced by the estimates when the rows
+    are written."""
+
+    def __init__(self, columns: list[str], timed: bool, folder: str):
+        from ..offline import Spool
+        self.columns = columns
+        self.spool = Spool(len(columns), timed, folder)
+        self.block: list = []
+
+    def channel(self, name: str):
+        sink = self
+
+        class _Col:
+            nan_cells = 0
+            diag: list = [{}]
+            health: list = [{"chattering": 0, "diverged": 0}]
+            chunks = 0
+
+            def process(self, y, t):
+                sink.block.append(np.asarray(y, dtype=np.float64))
+                first = sink.spool.rows
+                if len(sink.block) == len(sink.columns):
+                    sink.spool.push(np.vstack(sink.block), t)
+                    sink.block = []
+                return [np.arange(first, first + len(y), dtype=np.float64)] * sink.outputs
+        return _Col()
+
+
+class _SpoolWriter:
+    """Keeps the reading pass's output batches in an Arrow IPC file."""
+
+    def __init__(self, fmt: str, folder: str):
+        self.format = fmt
+        self.path = os.path.join(folder, "rows.arrow")
+        self.sink = None
+
+    def write(self, batch) -> None:
+        import pyarrow as pa
+        if self.sink is None:
+            self.file = pa.OSFile(self.path, "wb")
+            self.sink = pa.ipc.new_file(self.file, batch.schema)
+        self.sink.write_batch(batch)
+
+    def close(self) -> None:
+        if self.sink is not None:
+            self.sink.close()
+            self.file.close()
+            self.sink = None
+
+
+def offline_step(stages: list[dict], h: float | None, family: bool):
+    """The block step of homodiff.offline for a run's stages."""
+    from ..offline import stepper
+    hd = api()
+    if len(stages) == 1:
+        return stepper(hd.differentiate, h, dict(stages[0]))
+    return stepper(hd.cascade, h, {"stages": stages})
+
+
+OFFLINE_HELP = ("offline, zero-lag estimates from the whole record (each method run "
+                "forwards and over the time-reversed record, combined so that the lags "
+                "cancel; docs/methods.md, Offline mode). Default: causal, the real-time "
+                "estimate a controller would see (it lags). FILE must be a regular file "
+                "(it is opened more than once): a pipe or standard input is refused "
+                "before anything is written. The samples are spooled to a temporary "
+                "folder, removed afterwards, so memory stays bounded by --chunk-size "
+                "(disk: about 8 bytes per sample and output)")
+
+
+def check_rereadable(path: str, flag: str = "--offline") -> None:
+    """UsageError unless ``path`` is a regular file (an offline run reads
+    the readers' input more than once; a pipe cannot be)."""
+    import stat
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return  # the reader names the problem (no such file, ...)
+    if not stat.S_ISREG(mode):
+        kind = ("a pipe" if stat.S_ISFIFO(mode) else "a character device"
+                if stat.S_ISCHR(mode) else "a socket" if stat.S_ISSOCK(mode) else
+                "not a regular file")
+        raise UsageError(f"{flag}: {path} is {kind}; an offline run needs an input file "
+                         "it can read more than once: save the data to a file first "
+                         "(e.g. ... > data.csv) and give that")
+
+
+def run_offline(reader, writer, *, columns: list[str], stages: list[dict],
+                time_col: str | None, h: float | None, time_unit: str | None,
+                duplicates: str, chunk_rows: int, plot: bool, progress: bool,
+                family: bool = False) -> RunResult:
+    """:func:`run_pipeline` with offline (zero-lag) estimates, memory
+    bounded by ``chunk_rows`` whatever the length of the file:
+
+    1. the reading pass of :func:`run_pipeline` (its checks, time axis and
+       duplicate policy), the samples spooled to a temporary file and the
+       rows to write kept in a temporary Arrow file;
+    2. :class:`homodiff.offline.TwoPass` per column: forwards over the
+       spool by chunks, then backwards (chunks from the end, reversed), the
+       estimates kept in a temporary file;
+    3. the rows written in order with their estimates.
+
+    The temporary folder is removed afterwards (also after an error). The
+    result does not depend on ``chunk_rows``."""
+    import pyarrow as pa
+    from .. import offline as O
+
+    started = _time.perf_counter()
+    tmp = O.TempFolder()
+    sink = _OfflineSink(columns, time_col is not None, tmp.path)
+    outputs = len(derivative_suffixes(stages[0].get("order", 1) if family else len(stages)))
+    sink.outputs = outputs
+    spw = _SpoolWriter(writer.format, tmp.path)
+    stores = []
+    try:
+        res = run_pipeline(reader, spw, columns=columns, stages=stages, time_col=time_col,
+                           h=h, time_unit=time_unit, duplicates=duplicates,
+                           chunk_rows=chunk_rows, plot=False, progress=progress,
+                           family=family, _channel=sink.channel)
+        spw.close()
+        step = offline_step(stages, h, family)
+        channels = {}
+        for ci, c in enumerate(columns):
+            store = O.FileStore(outputs + 1, 1, tmp.path, f"out{ci}.f64")
+            stores.append(store)
+            eng = O.TwoPass(step, _ColumnOf(sink.spool, ci), store, chunk_rows)
+            eng.run()
+            ch = Channel(stages, h, family)
+            ch.nan_cells = res.channels[c].nan_cells
+            ch.diag = _record_only(diag_list(eng.last_state.diagnostics, len(stages)),
+                                   None if eng.warm_state is None else
+                                   diag_list(eng.warm_state.diagnostics, len(stages)))
+            ch.chunks = 1
+            channels[c] = ch
+        dec = Decimator(PLOT_MAX_POINTS) if plot else None
+        suffixes = derivative_suffixes(outputs)
+        with pa.OSFile(spw.path, "rb") as f:
+            ipc = pa.ipc.open_file(f)
+            for i in range(ipc.num_record_batches):
+                batch = ipc.get_batch(i)
+                cols = {name: batch.column(name) for name in batch.schema.names}
+                plot_cols = None
+                for ci, c in enumerate(columns):
+                    idx = np.asarray(cols[c + suffixes[0]], dtype=np.float64).astype(np.int64)
+                    lo, hi = int(idx[0]), int(idx[-1]) + 1
+                    d = stores[ci].read(lo, hi)[:, 0, :][:, idx - lo]
+                    for k, sfx in enumerate(suffixes):
+                        cols[c + sfx] = pa.array(d[k + 1])
+                    if dec is not None:
+                        y, t = sink.spool.read(lo, hi)
+                        if plot_cols is None:
+                            plot_cols = [t[idx - lo] if t is not None else idx * h]
+                        plot_cols += [y[ci][idx - lo]] + [d[k + 1] for k in range(outputs)]
+                out = pa.RecordBatch.from_arrays(list(cols.values()), names=list(cols))
+                if dec is not None:
+                    dec.add(plot_cols)
+                writer.write(out)
+    finally:
+        spw.close()
+        sink.spool.close()
+        for s in stores:
+            s.close()
+        tmp.close()
+    return RunResult(res.rows, channels, res.axis, _time.perf_counter() - started, dec)
+
+
+def _record_only(final: list[dict], warm: list[dict] | None) -> list[dict]:
+    """The forward pass's counters over the record alone: those after the
+    start-up extension (``warm``) taken off."""
+    if warm is None:
+        return final
+    out = []
+    for f, w in zip(final, warm):
+        row = dict(f)
+        steps = f["steps"] - w["steps"]
+        for k in ("steps", "rejected", "saturated"):
+            row[k] = f[k] - w[k]
+        for k in ("share_sd", "share_sd2"):
+            row[k] = ((f[k] * f["steps"] - w[k] * w["steps"]) / steps
+                      if steps > 0 else math.nan)
+        out.append(row)
+    return out
+
+
+class _ColumnOf:
+    """One channel of a :class:`homodiff.offline.Spool` as a source."""
+
+    def __init__(self, spool, index: int):
+        self.spool, self.index = spool, index
+        self.rows = spool.rows
+        self.channels = 1
+
+    def read(self, a: int, b: int):
+        y, t = self.spool.read(a, b)
+        return np.ascontiguousarray(y[self.index:self.index + 1]), t

@@ -46,6 +46,11 @@ def add_arguments(p):
     p.add_argument("--config", metavar="FILE.toml", help="parameters from a TOML file "
                    "(the same format as run's)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--offline", action="store_true", default=None,
+                   help="compare the offline, zero-lag estimates (differentiate(..., "
+                        "causal=False): forward and time-reversed passes over the whole "
+                        "record; docs/methods.md, Offline mode). Default: causal, the "
+                        "real-time estimates")
     add_time_flags(p)
     add_param_flags(p, method=False, order_help=(
         "order n of the family methods compared (one differentiator with n+1 states; "
@@ -274,10 +279,11 @@ def cmd_compare(args) -> int:
         r = ref[sel & np.isfinite(ref)]
         max_lag = default_max_lag(r, hs) if r.size else hs
     hd = api()
+    causal = not option(args, "offline", cfg, default=False)
     results = []
     for m in methods:
         kw = {"t": t} if time_col is not None else {"h": h}
-        res = hd.differentiate(y, **kw, **plist[m])
+        res = hd.differentiate(y, **kw, **plist[m], **({} if causal else {"causal": False}))
         v = np.asarray(res.velocity, dtype=np.float64)
         fp = family[m][0] if family[m] else None
         row = {"method": m}  # the entry: a name, or NAME@N
@@ -301,6 +307,7 @@ def cmd_compare(args) -> int:
            "reference_file": args.reference_file, "rows": int(data[col].size),
            "window": list(args.window) if args.window else None, "skip": skip,
            "max_lag_s": max_lag, "time": axis.describe() if axis else f"h = {h:g} s",
+           "mode": "causal" if causal else "offline",
            "results": results}
     if args.json:
         print(json.dumps(nan_to_none(out), indent=2))
@@ -311,7 +318,8 @@ def cmd_compare(args) -> int:
           + f", metrics on {nsel} of {y.size} samples"
           + (f" ({args.window[0]:g} <= t <= {args.window[1]:g})" if window else "")
           + (f" (skipping the first {skip:g} s)" if skip else ""))
-    print(f"{out['time']}; lags searched within +-{max_lag:.4g} s")
+    print(f"{out['time']}; lags searched within +-{max_lag:.4g} s; mode: "
+          + ("causal (real time)" if causal else "offline (zero lag, whole record)"))
     print(table(results, ["method", "order", "rmse", "max_error", "sse", "error_std",
                           "noise_std", "lag_s", "share_sd", "rejected", "saturated",
                           *P.HEALTH_FLAGS]))

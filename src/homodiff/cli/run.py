@@ -42,6 +42,7 @@ def add_arguments(p):
                    help=f"rows per chunk (default {P.DEFAULT_CHUNK_ROWS}); the result "
                         "does not depend on it")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary")
+    p.add_argument("--offline", action="store_true", default=None, help=P.OFFLINE_HELP)
     add_time_flags(p)
     add_param_flags(p, order_help=ORDER_HELP + "; run writes z_1 ... z_n as "
                     "<col>_velocity, <col>_acceleration, <col>_d3, ...")
@@ -130,7 +131,7 @@ def plan_from(args, cfg: dict, cpath: str) -> Plan:
 
 
 def _tune_plan(plan: Plan, src, prefer, columns, time_col, h, unit, duplicates,
-               chunk) -> Plan:
+               chunk, causal: bool = True) -> Plan:
     """The plan with the gains tuned on the file's columns, read as the run
     reads them (the API's default without gains, homodiff.tune.default_params)."""
     from ..io import open_table
@@ -143,7 +144,8 @@ def _tune_plan(plan: Plan, src, prefer, columns, time_col, h, unit, duplicates,
             if plan.given.get(k) is not None}
     try:
         params, res = default_params(y, **({"t": t} if time_col else {"h": h}),
-                                     method=plan.method, **pins)
+                                     method=plan.method, **pins,
+                                     **({} if causal else {"causal": False}))
     except (ValueError, TypeError) as exc:
         raise UsageError(f"no gains given, and they cannot be tuned on {src}: {exc} "
                          "(give --lambda1 and --lambda2)") from None
@@ -190,7 +192,7 @@ def pick_columns(reader, columns, time_col):
     return columns
 
 
-def run_record(src, columns, plan, time_col, h, unit, duplicates) -> dict:
+def run_record(src, columns, plan, time_col, h, unit, duplicates, causal=True) -> dict:
     """What the output's metadata records (Parquet: schema key 'homodiff')."""
     try:
         from importlib.metadata import version
@@ -202,7 +204,8 @@ def run_record(src, columns, plan, time_col, h, unit, duplicates) -> dict:
             "order": plan.params.order if plan.family else len(plan.stages),
             "derivatives": plan.derivatives,
             "stages": [dict(s) for s in plan.stages], "time": time_col, "h": h,
-            "time_unit": unit, "duplicates": duplicates}
+            "time_unit": unit, "duplicates": duplicates,
+            "mode": "causal" if causal else "offline"}
 
 
 def cmd_run(args) -> int:
@@ -220,6 +223,9 @@ def cmd_run(args) -> int:
     columns = name_list(option(args, "columns", cfg), "--columns")
 
     src = args.file
+    causal = not option(args, "offline", cfg, default=False)
+    if not causal:
+        P.check_rereadable(src)
     out = args.output or default_output(src)
     # Every output is checked, and the temporary file created, before the
     # input is read.
@@ -236,7 +242,7 @@ def cmd_run(args) -> int:
             columns = pick_columns(reader, columns, time_col)
             if plan.needs_tuning:
                 plan = _tune_plan(plan, src, prefer, columns, time_col, h, unit, duplicates,
-                                  chunk)
+                                  chunk, causal)
                 stages = plan.stages
             suffixes = P.derivative_suffixes(plan.derivatives)
             from ..io import InputError
@@ -246,12 +252,12 @@ def cmd_run(args) -> int:
                         raise InputError(src, f"the output column '{c + s}' already "
                                          "exists in the input", column=c + s)
             writer.metadata["homodiff"] = json.dumps(
-                run_record(src, columns, plan, time_col, h, unit, duplicates))
+                run_record(src, columns, plan, time_col, h, unit, duplicates, causal))
             res = P.run_pipeline(reader, writer, columns=columns, stages=stages,
                                  time_col=time_col, h=h, time_unit=unit,
                                  duplicates=duplicates, chunk_rows=chunk,
                                  plot=bool(args.plot), progress=sys.stderr.isatty(),
-                                 family=plan.family)
+                                 family=plan.family, causal=causal)
         plotted = None
         if args.plot:
             xlabel = (f"{time_col} [s]" if res.axis is None or res.axis.t0 is None
@@ -266,11 +272,11 @@ def cmd_run(args) -> int:
     if warn:
         print(f"homodiff: warning: {warn}", file=sys.stderr)
     if not args.quiet:
-        print_summary(src, out, res, columns, plan, h, plotted)
+        print_summary(src, out, res, columns, plan, h, plotted, causal)
     return EXIT_OK
 
 
-def print_summary(src, out, res, columns, plan, h, plotted):
+def print_summary(src, out, res, columns, plan, h, plotted, causal=True):
     stages = plan.stages
     if plan.tuned:
         print(plan.tuned)
@@ -279,6 +285,8 @@ def print_summary(src, out, res, columns, plan, h, plotted):
     rows = res.rows
     print(f"{src}: {rows} rows, {timing}")
     print(f"method: {names}")
+    print("mode: causal (real time: each estimate from the samples up to it)" if causal else
+          "mode: offline (zero lag: forward and time-reversed passes over the whole record)")
     rate = rows / res.elapsed if res.elapsed > 0 else float("inf")
     print(f"wrote {out} ({rows} rows; {res.elapsed:.2f} s, {rate:.3g} rows/s)")
     if plotted:

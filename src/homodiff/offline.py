@@ -154,11 +154,50 @@ def combine(fwd: np.ndarray, bwd: np.ndarray) -> np.ndarray:
     return out
 
 
+def _beyond_end(d_end: np.ndarray, yb: np.ndarray, tb: Any, h: Any):
+    """The backward pass's warm-up, in its own (reversed) time: the forward
+    pass's estimates at the record's end ``d_end`` (K, C) (position and
+    derivatives) as a Taylor polynomial, sampled after the end on the mirror
+    image of the last m periods (``yb`` (C, m+1), ``tb``: the last m+1
+    samples and times), the farthest sample first. A channel whose estimate
+    is not finite (no accepted sample) gets the point reflection about its
+    last sample instead."""
+    m = yb.shape[1] - 1
+    if tb is None:
+        tau = h * np.arange(m, 0, -1, dtype=np.float64)
+        t_rev = None
+    else:
+        gap = tb[-1] - tb[:-1]                    # t_end - t_(end-j), j = m ... 1
+        t_rev = -(tb[-1] + gap)                   # reversed time, increasing
+        tau = (gap / np.timedelta64(1, "s") if np.asarray(gap).dtype.kind == "m"
+               else gap).astype(np.float64)
+    # the constant term is the last sample itself where it is finite (the
+    # position output of a predicting scheme describes t_end + h)
+    y = np.where(np.isfinite(yb[:, -1:]), yb[:, -1:], d_end[0][:, None]) * np.ones((1, m))
+    fact = 1.0
+    for i in range(1, d_end.shape[0]):
+        fact *= max(i, 1)
+        y += d_end[i][:, None] * tau[None, :] ** i / fact
+    bad = ~np.all(np.isfinite(d_end), axis=0)
+    if bad.any():
+        y[bad] = (2.0 * yb[:, -1:] - yb[:, :-1])[bad]
+    return y, t_rev
+
+
 def _reflect(yb: np.ndarray, tb: Any):
     """Point reflection about the first sample of ``yb`` (C, m+1) (and
     ``tb``): the m samples ``2 y_0 - y_j`` at ``2 t_0 - t_j``, j = m ... 1
-    (in increasing time)."""
-    y_ext = 2.0 * yb[:, :1] - yb[:, :0:-1]
+    (in increasing time). A channel whose first sample is not finite pivots
+    on its first finite one (its NaN samples stay rejected)."""
+    piv = yb[:, :1]
+    bad = ~np.isfinite(piv[:, 0])
+    if bad.any():
+        piv = piv.copy()
+        for c in np.flatnonzero(bad):
+            ok = np.flatnonzero(np.isfinite(yb[c]))
+            if ok.size:
+                piv[c, 0] = yb[c, ok[0]]
+    y_ext = 2.0 * piv - yb[:, :0:-1]
     t_ext = None if tb is None else (tb[0] + tb[0]) - tb[:0:-1]
     return y_ext, t_ext
 
@@ -204,8 +243,12 @@ class TwoPass:
             self.store.write(a, d)
         self.last_state = st
         # backward: the record reversed in time (t -> -t), chunks from the end
-        yb, tb = self.src.read(n - 1 - m, n)
-        st = self._warm(yb[:, ::-1], None if tb is None else -tb[::-1])
+        st = None
+        if m >= 1:
+            yb, tb = self.src.read(n - 1 - m, n)
+            d_end = np.asarray(self.store.read(n - 1, n))[:, :, 0]
+            y_ext, t_ext = _beyond_end(d_end, yb, tb, getattr(self.step, "h", None))
+            _, st = self.step(y_ext, t_ext, None)
         for b in range(n, 0, -c):
             a = max(0, b - c)
             y, t = self.src.read(a, b)
@@ -213,9 +256,11 @@ class TwoPass:
             self.store.write(a, combine(self.store.read(a, b), d[:, :, ::-1]))
 
 
-def stepper(fn: Callable, h: Any, kwargs: dict) -> Callable:
+def stepper(fn: Callable, h: Any, kwargs: dict, channels: tuple | None = None) -> Callable:
     """The block step of ``fn`` (``homodiff.differentiate`` or ``cascade``,
-    causal) with ``kwargs``: samples last, timestamps ``t`` or period ``h``."""
+    causal) with ``kwargs``: samples last, timestamps ``t`` or period ``h``.
+    ``channels``: the caller's channel shape (the states carry it; default:
+    the blocks' (C,))."""
 
     def step(y, t, state):
         kw = dict(kwargs)
@@ -223,10 +268,13 @@ def stepper(fn: Callable, h: Any, kwargs: dict) -> Callable:
             kw["h"] = h
         else:
             kw["t"] = t
-        res = fn(np.ascontiguousarray(y), axis=-1, state=state, **kw)
+        c, m = y.shape
+        yy = np.ascontiguousarray(y).reshape((channels if channels is not None else (c,)) + (m,))
+        res = fn(yy, axis=-1, state=state, **kw)
         d = res.derivatives
         d = np.asarray(d) if isinstance(d, np.ndarray) else np.stack(d)
-        return d, res.state
+        return d.reshape(d.shape[0], c, m), res.state
+    step.h = h  # type: ignore[attr-defined]  (the backward warm-up's period)
     return step
 
 
@@ -286,12 +334,12 @@ def run_offline(fn: Callable, y: Any, h: Any, t: Any, axis: Any, state: Any, out
         raise ValueError(f"axis {axis} is out of range for y of {arr.ndim} dimensions")
     moved = np.moveaxis(np.asarray(arr, dtype=np.float64), ax, -1)
     chan, n = moved.shape[:-1], moved.shape[-1]
+    if n == 0 or moved.size == 0:  # nothing to read twice: the causal call's answer
+        res = fn(y, axis=axis, out=out, **({"h": h} if t is None else {"t": t}), **kwargs)
+        return _inputs.wrap_result(res, wrap)
     y2 = np.ascontiguousarray(moved.reshape(-1, n))
     tt = None if t is None else _relative_time(t, n)
-    step = stepper(fn, h, kwargs)
-    if n == 0:  # the causal call says what an empty input gives
-        res = fn(y2, axis=-1, **({"h": h} if t is None else {"t": tt}), **kwargs)
-        return _inputs.wrap_result(res, wrap)
+    step = stepper(fn, h, kwargs, tuple(chan))
     src = ArraySource(y2, tt)
     probe, _ = step(y2[:, :1], None if tt is None else tt[:1], None)  # outputs, checks
     store = ArrayStore(probe.shape[0], y2.shape[0], n)
@@ -315,20 +363,9 @@ def run_offline(fn: Callable, y: Any, h: Any, t: Any, axis: Any, state: Any, out
     res = object.__new__(DiffResult)
     res.__dict__.update(position=derivs[0], velocity=derivs[1],
                         acceleration=derivs[2] if len(derivs) > 2 else None,
-                        derivatives=d if out is None else derivs, state=eng.last_state,
-                        _health_src=(y2, h if tt is None else _dt_seconds(tt),
-                                     store.a))
+                        derivatives=d if out is None else derivs, state=eng.last_state)
     res.__dict__["causal"] = False
     return _inputs.wrap_result(res, wrap)
-
-
-def _dt_seconds(tt: np.ndarray) -> np.ndarray:
-    """Per-sample periods in seconds (the health check's ``dt``)."""
-    if tt.dtype.kind == "m":
-        d = np.diff(tt) / np.timedelta64(1, "s")
-    else:
-        d = np.diff(tt)
-    return np.concatenate(([d[0] if d.size else 1.0], d)).astype(np.float64)
 
 
 # ------------------------------------------------------------ populations (tuner)
@@ -337,10 +374,15 @@ def population(evaluate: Callable, y2: np.ndarray, h_k: np.ndarray | None):
     """Offline estimates of a population evaluation (the tuner's).
 
     ``evaluate(y (C, m), h_k (m,) or None) -> (z0, z1)`` runs many parameter
-    sets from the default start, shaped (..., C, m). The reflected
-    extension is prepended to the record (one fresh run over both is the
-    same as the extension, then the record with its state), forwards and
-    reversed; returns the combined (z0, z1) over the record."""
+    sets from the default start, shaped (..., C, m). One signal serves every
+    set, so both passes warm up on the point reflection of their start (the
+    backward pass of :class:`TwoPass` warms up on the forward pass's own end
+    estimates instead, which differ per set): the estimates equal those of
+    ``differentiate(..., causal=False)`` except within the backward pass's
+    start-up transient at the record's end (tested). The extension is
+    prepended to the record (one fresh run over both is the same as the
+    extension, then the record with its state); returns the combined
+    (z0, z1) over the record."""
     y2 = np.atleast_2d(np.asarray(y2, dtype=np.float64))
     n = y2.shape[1]
     m = min(max(n - 1, 0), EDGE_SAMPLES)

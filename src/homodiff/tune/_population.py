@@ -71,8 +71,9 @@ def _offline(run: Callable, y2: np.ndarray, hk) -> tuple:
     return population(run, y2, hk)
 
 
-def _run(mid: int, h: float, sets: np.ndarray, y2: np.ndarray, hk: np.ndarray) -> np.ndarray:
-    if _OFFLINE.get():
+def _run(mid: int, h: float, sets: np.ndarray, y2: np.ndarray, hk: np.ndarray,
+         offline: bool | None = None) -> np.ndarray:
+    if _OFFLINE.get() if offline is None else offline:
         z0, z1 = _offline(lambda yy, hh: tuple(_run_causal(
             mid, h, sets, yy, np.empty(0) if hh is None else hh)), y2, hk if hk.size else None)
         return np.stack([z0, z1])
@@ -143,12 +144,13 @@ def evaluate_losses(method: str, param_sets, y, h: float, loss: Callable, h_k=No
     losses = np.full(P, np.inf)
     nthreads = max(1, min(threads or _threads(), P))
     errors: list[BaseException] = []
+    offline = _OFFLINE.get()  # (threads do not inherit the context)
 
     def work(lo: int, hi: int) -> None:
         try:
             for a in range(lo, hi, CHUNK_SETS):
                 b = min(hi, a + CHUNK_SETS)
-                out = _run(mid, hv, sets[a:b], y2, hk)
+                out = _run(mid, hv, sets[a:b], y2, hk, offline)
                 with np.errstate(all="ignore"):
                     losses[a:b] = loss(out[0], out[1])
         except BaseException as exc:  # re-raised in the calling thread

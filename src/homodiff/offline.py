@@ -145,11 +145,14 @@ def combine(fwd: np.ndarray, bwd: np.ndarray) -> np.ndarray:
     """(F + (-1)^i B) / 2 per output i (axis 0), ``bwd`` already in forward
     time order; where one pass has no estimate (NaN: before its first
     accepted sample) the other one's."""
-    s = signs(fwd.shape[0]).reshape((-1,) + (1,) * (fwd.ndim - 1))
-    b = s * bwd
-    out = 0.5 * (fwd + b)
-    nf, nb = np.isnan(fwd), np.isnan(b)
-    if nf.any() or nb.any():
+    out = np.empty(fwd.shape, dtype=np.float64)
+    for i in range(fwd.shape[0]):
+        (np.subtract if i % 2 else np.add)(fwd[i], bwd[i], out=out[i])
+    out *= 0.5
+    if np.isnan(out).any():  # rare: fill from the pass that has an estimate
+        s = signs(fwd.shape[0]).reshape((-1,) + (1,) * (fwd.ndim - 1))
+        b = s * bwd
+        nf, nb = np.isnan(fwd), np.isnan(b)
         out = np.where(nf, b, np.where(nb, fwd, out))
     return out
 

@@ -1,0 +1,249 @@
+"""Offline (zero-lag) estimates against the offline peers (issue 12).
+
+    python -m bench.offline [--smoke] [--out FILE.json]
+
+Quality: on the accuracy problem set (bench/accuracy.py: the same signals,
+noise seeds, metric window and tuning protocols), every offline estimator
+is tuned on the tuning seed and evaluated on the evaluation seeds:
+  - homodiff's offline estimates, ``differentiate(..., causal=False)``, of
+    the family methods of the accuracy set (FAMILY_SET), tuned on the same
+    grid as their causal runs (accuracy.family_grid: omega, alpha, theta);
+  - every offline peer of bench/peers.py, tuned by accuracy.tune_other.
+Reported: per problem the best homodiff offline RMSE against the best
+peer's; per method the geometric mean of its median RMSE over the problems,
+the best homodiff method against the best peer (target: ratio <= 1.2);
+the homogeneity problems (outliers, slowquant, vjump) against every peer
+(target: homodiff better).
+
+Cost: seconds per sample of the offline mode against the causal one for
+the same method and parameters (target <= 2.5x), N samples in one call.
+
+Memory: the peak resident memory of ``homodiff run --offline`` over Parquet
+files of increasing length with the default chunk, each run in its own
+process (bounded: the peak should not grow with the file).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from . import accuracy as A
+from . import peers as P
+
+OFFLINE_KINDS = ("outliers", "slowquant", "vjump")  # the issue's homogeneity problems
+QUALITY_TARGET = 1.2
+COST_TARGET = 2.5
+
+
+def _ours(scheme: str, order: int) -> P.Estimator:
+    def f(y, h, **p):
+        import homodiff
+        return np.asarray(homodiff.differentiate(y, h, method=scheme, order=order,
+                                                 causal=False, **p).velocity)
+    return P.Estimator(f"{P.family_name(scheme, order)} offline", "homodiff", False, f, {})
+
+
+def quality(smoke: bool, log=print) -> dict:
+    budget = {"smoke": smoke, "pnd_maxiter": 2 if smoke else 4,
+              "peer_seconds": 10.0 if smoke else 60.0}
+    A._SMOKE["on"] = smoke
+    ours = [(_ours(m, n), P.family_name(m, n)) for m, n in P.FAMILY_SET]
+    if smoke:
+        ours = ours[:2]
+    peers = [e for e in P.estimators() if not e.causal and e.name != "pynumdiff polydiff"]
+    if smoke:
+        peers = [e for e in peers if e.name in ("scipy savgol_filter", "pynumdiff rtsdiff")]
+    rows = []
+    for prob in A.problem_set(smoke):
+        tsig = prob.make(A.TUNE_SEED)
+        t0 = time.perf_counter()
+        for e, grid_name in ours:
+            g = A.family_grid(grid_name, prob.h, smoke)
+            vp = A._grid(lambda **p: e.velocity(tsig.measured, tsig.h, **p), g,
+                         lambda v: A.vel_metrics_fast(tsig, v))
+            r = {"problem": prob.name, "kind": prob.kind, "estimator": e.name,
+                 "package": "homodiff", "params": vp}
+            if vp is not None:
+                r.update(A.evaluate(e, prob, vp, None))
+            rows.append(r)
+        for e in peers:
+            r = {"problem": prob.name, "kind": prob.kind, "estimator": e.name,
+                 "package": e.package}
+            try:
+                with P.time_limit(budget["peer_seconds"]):
+                    vp, _, how = A.tune_other(e, tsig, prob, budget)
+                    r["params"], r["tuning"] = vp, how
+                    if vp is not None:
+                        r.update(A.evaluate(e, prob, vp, None))
+            except P.CallTimeout:
+                r["error"] = f"timed out (> {budget['peer_seconds']:g} s)"
+            except Exception as exc:  # noqa: BLE001 - a failing peer is reported
+                r["error"] = f"{type(exc).__name__}: {exc}"
+            rows.append(r)
+        log(f"  offline quality {prob.name}: {time.perf_counter() - t0:.0f} s")
+    return {"rows": rows, **summarise(rows)}
+
+
+def _rmse(r) -> float:
+    x = (r.get("rmse") or {}).get("median")
+    return x if x is not None and math.isfinite(x) else math.inf
+
+
+def summarise(rows: list[dict]) -> dict:
+    probs = sorted({r["problem"] for r in rows}, key=[r["problem"] for r in rows].index)
+    per = []
+    for p in probs:
+        rs = [r for r in rows if r["problem"] == p]
+        ours = min((r for r in rs if r["package"] == "homodiff"), key=_rmse)
+        peer = min((r for r in rs if r["package"] != "homodiff"), key=_rmse)
+        per.append({"problem": p, "kind": ours["kind"], "ours": ours["estimator"],
+                    "ours_rmse": _rmse(ours), "peer": peer["estimator"],
+                    "peer_rmse": _rmse(peer), "ratio": _rmse(ours) / _rmse(peer)})
+    gm = {}
+    for name in sorted({r["estimator"] for r in rows}):
+        v = [_rmse(r) for r in rows if r["estimator"] == name]
+        if len(v) == len(probs) and all(math.isfinite(x) and x > 0 for x in v):
+            gm[name] = float(np.exp(np.mean(np.log(v))))
+    ours_gm = {k: v for k, v in gm.items() if k.endswith(" offline")}
+    peer_gm = {k: v for k, v in gm.items() if not k.endswith(" offline")}
+    best_ours = min(ours_gm, key=ours_gm.get) if ours_gm else None
+    best_peer = min(peer_gm, key=peer_gm.get) if peer_gm else None
+    ratio = (ours_gm[best_ours] / peer_gm[best_peer]) if best_ours and best_peer else math.nan
+    hom = [x for x in per if x["kind"] in OFFLINE_KINDS]
+    return {"per_problem": per, "geomean": gm, "best_ours": best_ours, "best_peer": best_peer,
+            "geomean_ratio": ratio,
+            "geomean_ratio_per_problem_best": float(np.exp(np.mean(np.log(
+                [x["ratio"] for x in per if math.isfinite(x["ratio"]) and x["ratio"] > 0])))),
+            "homogeneity_wins": sum(x["ratio"] < 1 for x in hom), "homogeneity_problems": len(hom)}
+
+
+# ---- cost --------------------------------------------------------------------
+
+COST_CASES = (
+    ("sihd2 (seeds)", dict(method="sihd2", lambda1=2e4, lambda2=1e4, alpha=0.81, theta=0.9)),
+    ("e2d (seeds)", dict(method="e2d", lambda1=2e4, lambda2=1e4, alpha=0.81)),
+    ("family sihd n=2", dict(method="sihd", order=2, omega=50.0, amplitude=1.0, theta=0.5)),
+    ("family taylor n=3", dict(method="taylor", order=3, omega=50.0, amplitude=1.0)),
+    ("family filtering n=2", dict(method="filtering", order=2, omega=50.0, amplitude=1.0,
+                                  n_filter=1)),
+)
+
+
+def cost(n: int, reps: int) -> list[dict]:
+    import homodiff
+    rng = np.random.default_rng(0)
+    h = 1e-3
+    y = np.sin(np.arange(n) * h) + 1e-3 * rng.standard_normal(n)
+    out = []
+    for name, kw in COST_CASES:
+        best = {}
+        for causal in (True, False):
+            homodiff.differentiate(y[:1000], h, causal=causal, **kw)  # warm-up
+            ts = []
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                homodiff.differentiate(y, h, causal=causal, **kw)
+                ts.append(time.perf_counter() - t0)
+            best[causal] = min(ts)
+        out.append({"method": name, "n": n, "causal_ns_per_sample": 1e9 * best[True] / n,
+                    "offline_ns_per_sample": 1e9 * best[False] / n,
+                    "ratio": best[False] / best[True]})
+    return out
+
+
+# ---- memory ------------------------------------------------------------------
+
+MEMORY_PROBE = r"""
+import resource, sys
+from homodiff.cli import main
+rc = main(sys.argv[1:])
+print("MAXRSS_KB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+sys.exit(rc)
+"""
+
+
+def _write_parquet(path: str, rows: int, group: int = 1_000_000) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    h = 1e-3
+    schema = pa.schema([("t", pa.float64()), ("x", pa.float64())])
+    with pq.ParquetWriter(path, schema) as w:
+        for a in range(0, rows, group):
+            k = np.arange(a, min(rows, a + group))
+            t = k * h
+            w.write_table(pa.table({"t": t, "x": np.sin(t) + 1e-4 * np.cos(37 * t)},
+                                   schema=schema))
+
+
+def memory(sizes, folder: str, log=print) -> list[dict]:
+    out = []
+    for n in sizes:
+        src = os.path.join(folder, f"rec{n}.parquet")
+        _write_parquet(src, n)
+        for mode in ("causal", "offline"):
+            dst = os.path.join(folder, f"out{n}_{mode}.parquet")
+            cmd = [sys.executable, "-c", MEMORY_PROBE, "run", src, "-o", dst, "-q",
+                   "--method", "sihd", "--order", "2", "--omega", "50", "--amplitude", "1"]
+            if mode == "offline":
+                cmd.append("--offline")
+            t0 = time.perf_counter()
+            p = subprocess.run(cmd, capture_output=True, text=True)
+            dt = time.perf_counter() - t0
+            kb = [int(line.split()[1]) for line in p.stderr.splitlines()
+                  if line.startswith("MAXRSS_KB")]
+            out.append({"rows": n, "mode": mode, "exit": p.returncode,
+                        "peak_rss_mb": kb[0] / 1024 if kb else None, "seconds": dt,
+                        "stderr": p.stderr[-300:] if p.returncode else ""})
+            log(f"  memory {n} rows {mode}: {out[-1]['peak_rss_mb']} MB, {dt:.1f} s")
+            os.remove(dst) if os.path.exists(dst) else None
+        os.remove(src)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--smoke", action="store_true")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--only", choices=("quality", "cost", "memory"), action="append")
+    ap.add_argument("--memory-rows", type=int, nargs="+", default=None)
+    args = ap.parse_args(argv)
+    parts = args.only or ["quality", "cost", "memory"]
+    res: dict = {"smoke": args.smoke, "machine": "2 cores shared with other developers"}
+    t0 = time.perf_counter()
+    if "cost" in parts:
+        res["cost"] = cost(10_000 if args.smoke else 1_000_000, 2 if args.smoke else 5)
+        for r in res["cost"]:
+            print(f"cost {r['method']}: causal {r['causal_ns_per_sample']:.1f} ns/sample, "
+                  f"offline {r['offline_ns_per_sample']:.1f} ns/sample, ratio {r['ratio']:.2f}")
+    if "memory" in parts:
+        sizes = args.memory_rows or ([20_000, 200_000] if args.smoke
+                                     else [1_000_000, 10_000_000])
+        with tempfile.TemporaryDirectory(prefix="homodiff-bench-") as d:
+            res["memory"] = memory(sizes, d)
+    if "quality" in parts:
+        res["quality"] = quality(args.smoke)
+        q = res["quality"]
+        for x in q["per_problem"]:
+            print(f"{x['problem']}: ours {x['ours']} {x['ours_rmse']:.3g}, best peer "
+                  f"{x['peer']} {x['peer_rmse']:.3g}, ratio {x['ratio']:.2f}")
+        print(f"geomean: best ours {q['best_ours']}, best peer {q['best_peer']}, ratio "
+              f"{q['geomean_ratio']:.2f} (target <= {QUALITY_TARGET}); homogeneity problems "
+              f"won {q['homogeneity_wins']}/{q['homogeneity_problems']}")
+    res["seconds"] = time.perf_counter() - t0
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(res, f, indent=1, default=str)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -103,8 +103,8 @@ def summarise(rows: list[dict]) -> dict:
     per = []
     for p in probs:
         rs = [r for r in rows if r["problem"] == p]
-        ours = min((r for r in rs if r["package"] == "homodiff"), key=_rmse)
-        peer = min((r for r in rs if r["package"] != "homodiff"), key=_rmse)
+        ours = min((r for r in rs if r["estimator"].endswith(" offline")), key=_rmse)
+        peer = min((r for r in rs if not r["estimator"].endswith(" offline")), key=_rmse)
         per.append({"problem": p, "kind": ours["kind"], "ours": ours["estimator"],
                     "ours_rmse": _rmse(ours), "peer": peer["estimator"],
                     "peer_rmse": _rmse(peer), "ratio": _rmse(ours) / _rmse(peer)})

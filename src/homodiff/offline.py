@@ -105,10 +105,14 @@ class ArrayStore:
     """Outputs held in memory, (K, C, n)."""
 
     def __init__(self, outputs: int, channels: int, rows: int):
+        self.rows = rows
         self.a = np.empty((outputs, channels, rows), dtype=np.float64)
 
     def write(self, a: int, d: np.ndarray) -> None:
-        self.a[:, :, a:a + d.shape[2]] = d
+        if a == 0 and d.shape == self.a.shape and d.dtype == _F64 and d.flags.writeable:
+            self.a = d  # the whole record in one block: kept, not copied
+        elif not np.shares_memory(d, self.a):  # (combined in place: already there)
+            self.a[:, :, a:a + d.shape[2]] = d
 
     def read(self, a: int, b: int) -> np.ndarray:
         return self.a[:, :, a:b]
@@ -141,19 +145,29 @@ def signs(outputs: int) -> np.ndarray:
     return np.array([(-1.0) ** i for i in range(outputs)])
 
 
-def combine(fwd: np.ndarray, bwd: np.ndarray) -> np.ndarray:
+def combine(fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
+            finite: bool = False) -> np.ndarray:
     """(F + (-1)^i B) / 2 per output i (axis 0), ``bwd`` already in forward
-    time order; where one pass has no estimate (NaN: before its first
-    accepted sample) the other one's."""
-    out = np.empty(fwd.shape, dtype=np.float64)
-    for i in range(fwd.shape[0]):
-        (np.subtract if i % 2 else np.add)(fwd[i], bwd[i], out=out[i])
-    out *= 0.5
-    if np.isnan(out).any():  # rare: fill from the pass that has an estimate
+    time order, into ``out`` (may be ``fwd`` itself); where one pass has no
+    estimate (NaN: before its first accepted sample) the other one's.
+    ``finite``: the caller knows both are finite (every sample of the block
+    was accepted: the core's outputs are then finite, docs/methods.md,
+    Saturation); else a sum (one pass, no temporary) decides, and a NaN
+    sends the block to the careful path, which keeps F for the fill."""
+    if not finite and not (np.isfinite(fwd.sum()) and np.isfinite(bwd.sum())):
         s = signs(fwd.shape[0]).reshape((-1,) + (1,) * (fwd.ndim - 1))
         b = s * bwd
         nf, nb = np.isnan(fwd), np.isnan(b)
-        out = np.where(nf, b, np.where(nb, fwd, out))
+        res = np.where(nf, b, np.where(nb, fwd, 0.5 * (fwd + b)))
+        if out is None:
+            return res
+        out[...] = res
+        return out
+    if out is None:
+        out = np.empty(fwd.shape, dtype=np.float64)
+    for i in range(fwd.shape[0]):
+        (np.subtract if i % 2 else np.add)(fwd[i], bwd[i], out=out[i])
+    out *= 0.5
     return out
 
 
@@ -256,7 +270,9 @@ class TwoPass:
             a = max(0, b - c)
             y, t = self.src.read(a, b)
             d, st = self.step(y[:, ::-1], None if t is None else -t[::-1], st)
-            self.store.write(a, combine(self.store.read(a, b), d[:, :, ::-1]))
+            fwd = self.store.read(a, b)
+            self.store.write(a, combine(fwd, d[:, :, ::-1], out=fwd,
+                                        finite=bool(np.isfinite(y.sum()))))
 
 
 def stepper(fn: Callable, h: Any, kwargs: dict, channels: tuple | None = None) -> Callable:

@@ -61,6 +61,7 @@ nav:
       - Methods: methods.md
       - Results on the simulated benches: results.md
       - Benchmarks: benchmarks.md
+      - Benchmarks, offline mode: benchmarks-offline.md
       - Simulators: simulators.md
   - Using homodiff:
       - Command line: cli.md

@@ -1,6 +1,6 @@
 """Offline (zero-lag) estimates against the offline peers (issue 12).
 
-    python -m bench.offline [--smoke] [--out FILE.json]
+    python -m bench.offline [--smoke] [--out FILE.json] [--md docs/benchmarks-offline.md]
 
 Quality: on the accuracy problem set (bench/accuracy.py: the same signals,
 noise seeds, metric window and tuning protocols), every offline estimator
@@ -209,13 +209,80 @@ def memory(sizes, folder: str, log=print) -> list[dict]:
     return out
 
 
+def markdown(res: dict) -> str:
+    """docs/benchmarks-offline.md from the JSON of one run."""
+    o = [f"# Benchmarks: offline mode (issue 12)\n\nWritten by `python -m bench.offline` "
+         f"({'smoke' if res.get('smoke') else 'full'} run, {res.get('seconds', 0):.0f} s) on "
+         f"a machine of {res.get('machine')}: timings moved with the load, so every ratio "
+         "below is between figures of the same run. What the offline mode computes: "
+         "docs/methods.md, \"Offline mode\".\n"]
+    if "quality" in res:
+        q = summarise(res["quality"]["rows"])
+        ok = q["geomean_ratio"] <= QUALITY_TARGET
+        o.append("## Quality against the offline peers\n")
+        o.append("The accuracy problem set of `bench/accuracy.py` (signals, encoder, noise "
+                 "seeds, metric window, tuning on seed 100 and evaluation on seeds 1-3): "
+                 "homodiff's offline estimates of the family methods of the accuracy set, "
+                 "each tuned on the grid of its causal runs (`accuracy.family_grid`), "
+                 "against every offline peer tuned by `accuracy.tune_other`. Velocity RMSE "
+                 "(rad/s), medians over the evaluation seeds.\n")
+        o.append(f"Target: the best homodiff offline method within {QUALITY_TARGET}x the "
+                 f"best offline peer (geometric mean over the problems): measured "
+                 f"{q['geomean_ratio']:.2f}x ({q['best_ours']} against {q['best_peer']}): "
+                 f"{'met' if ok else '**not met**'}. Homogeneity problems (outliers, "
+                 f"low-speed quantisation, velocity jumps) where homodiff beats every "
+                 f"peer: {q['homogeneity_wins']} of {q['homogeneity_problems']}.\n")
+        o.append("| problem | best homodiff offline | RMSE | best offline peer | RMSE | "
+                 "ratio |\n|---|---|---|---|---|---|")
+        for x in q["per_problem"]:
+            o.append(f"| {x['problem']} | {x['ours'].replace(' offline', '')} | "
+                     f"{x['ours_rmse']:.3g} | {x['peer']} | {x['peer_rmse']:.3g} | "
+                     f"{x['ratio']:.2f} |")
+        o.append("\n| offline estimator | geometric mean of the median velocity RMSE |"
+                 "\n|---|---|")
+        for k, v in sorted(q["geomean"].items(), key=lambda kv: kv[1]):
+            o.append(f"| {k} | {v:.4g} |")
+        bad = [f"{r['estimator']} on {r['problem']}: {r.get('error', 'no parameter set')}"
+               for r in res["quality"]["rows"] if "error" in r or r.get("params") is None]
+        o.append("\nPeers missing from the geometric mean failed or timed out on at least "
+                 "one problem" + (": " + "; ".join(bad) if bad else " (none did)") + ".\n")
+    if "cost" in res:
+        o.append(f"## Cost per sample, offline against causal (target <= {COST_TARGET}x)\n")
+        o.append("One call of `differentiate` on 10^6 samples (10^4 in a smoke run), "
+                 "best of the repetitions, causal and offline alternately.\n")
+        o.append("| method | causal ns/sample | offline ns/sample | ratio | met |\n"
+                 "|---|---|---|---|---|")
+        for r in res["cost"]:
+            o.append(f"| {r['method']} | {r['causal_ns_per_sample']:.1f} | "
+                     f"{r['offline_ns_per_sample']:.1f} | {r['ratio']:.2f} | "
+                     f"{'yes' if r['ratio'] <= COST_TARGET else '**no**'} |")
+    if "memory" in res:
+        o.append("\n## Memory of `homodiff run --offline` on long files\n")
+        o.append("Peak resident memory (ru_maxrss) of one `homodiff run` process over a "
+                 "Parquet file (t, x), family sihd order 2, default chunk (100 000 rows).\n")
+        o.append("| rows | mode | peak RSS (MB) | seconds |\n|---|---|---|---|")
+        for r in res["memory"]:
+            o.append(f"| {r['rows']} | {r['mode']} | {r['peak_rss_mb']:.0f} | "
+                     f"{r['seconds']:.1f} |")
+    return "\n".join(o) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--out", default=None)
     ap.add_argument("--only", choices=("quality", "cost", "memory"), action="append")
     ap.add_argument("--memory-rows", type=int, nargs="+", default=None)
+    ap.add_argument("--md", default=None, help="write the markdown report here")
+    ap.add_argument("--report-only", default=None, metavar="JSON",
+                    help="only write --md from the JSON of an earlier run")
     args = ap.parse_args(argv)
+    if args.report_only:
+        with open(args.report_only) as f:
+            res = json.load(f)
+        with open(args.md or "docs/benchmarks-offline.md", "w") as f:
+            f.write(markdown(res))
+        return 0
     parts = args.only or ["quality", "cost", "memory"]
     res: dict = {"smoke": args.smoke, "machine": "2 cores shared with other developers"}
     t0 = time.perf_counter()
@@ -242,6 +309,9 @@ def main(argv=None) -> int:
     if args.out:
         with open(args.out, "w") as f:
             json.dump(res, f, indent=1, default=str)
+    if args.md:
+        with open(args.md, "w") as f:
+            f.write(markdown(res))
     return 0
 
 

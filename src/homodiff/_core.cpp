@@ -1,10 +1,14 @@
 // homodiff._core: thin nanobind binding of the C core (core/include/homodiff).
 //
 // No policy here (that is homodiff/differentiators.py): a "bank" holds one C
-// state per channel (hd_diff_f64 or hd_cascade_f64) and runs the C process /
-// process_dt / step / step_dt over C-contiguous float64 arrays shaped
-// (channels, samples), with the GIL released for blocks; a single
-// differentiator bank runs all its channels in one process_multi call.
+// state per channel (hd_diff_* or hd_cascade_*) and runs the C process /
+// process_dt / step / step_dt over C-contiguous arrays shaped (channels,
+// samples), with the GIL released for blocks; a single differentiator bank
+// runs all its channels in one process_multi call. Both flavours of the core
+// are bound from one template: DiffBank / CascadeBank (hd_*_f64, float64
+// arrays) and DiffBankF32 / CascadeBankF32 (hd_*_f32, float32 arrays: the
+// recursion runs in float, nothing is computed in double). The parameters
+// come as Python floats and are rounded to the flavour's type.
 //
 // Outputs use one layout for both kinds (docs/methods.md, Cascade):
 //   out[0] = position (stage 0 z1), out[j] = stage j-1 z2 (j-th derivative),
@@ -13,7 +17,9 @@
 // Saved states are two plain arrays, reals (z1, z2, eps, gap) and counts
 // (started, steps, inside_sd, inside_sd2, rejected, saturated), one column per
 // channel and stage; `load` rebuilds every C struct from a fresh init and then
-// sets the fields, and changes nothing if a value is bad.
+// sets the fields, and changes nothing if a value is bad. The saved reals are
+// float64 in both flavours (a float widens exactly, so an f32 state saved and
+// loaded again is bitwise the same).
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -40,36 +46,70 @@ void bind_linear(nb::module_ &m);  // _linear.cpp
 
 namespace {
 
-using CArr2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using CArr1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using OArr3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
-using OArr2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using CArr2T = nb::ndarray<const T, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using CArr1T = nb::ndarray<const T, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using OArr3T = nb::ndarray<T, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using OArr2T = nb::ndarray<T, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using CArr2 = CArr2T<double>;
+using OArr2 = OArr2T<double>;
 using OU64 = nb::ndarray<uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using CU64_2 = nb::ndarray<const uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+// The C API of one flavour (homodiff_flavour.h), by its real type.
+template <class T>
+struct Fl;
+#define HD_BIND_FLAVOUR(T_, S_)                                                        \
+    template <>                                                                        \
+    struct Fl<T_> {                                                                    \
+        using params = hd_params_##S_;                                                 \
+        using diff = hd_diff_##S_;                                                     \
+        using cascade = hd_cascade_##S_;                                               \
+        static constexpr auto diff_init = &hd_diff_##S_##_init;                        \
+        static constexpr auto diff_reset = &hd_diff_##S_##_reset;                      \
+        static constexpr auto diff_step = &hd_diff_##S_##_step;                        \
+        static constexpr auto diff_step_dt = &hd_diff_##S_##_step_dt;                  \
+        static constexpr auto diff_multi = &hd_diff_##S_##_process_multi;              \
+        static constexpr auto diff_multi_dt = &hd_diff_##S_##_process_multi_dt;        \
+        static constexpr auto cascade_init = &hd_cascade_##S_##_init;                  \
+        static constexpr auto cascade_reset = &hd_cascade_##S_##_reset;                \
+        static constexpr auto cascade_step = &hd_cascade_##S_##_step;                  \
+        static constexpr auto cascade_step_dt = &hd_cascade_##S_##_step_dt;            \
+        static constexpr auto cascade_process = &hd_cascade_##S_##_process;            \
+        static constexpr auto cascade_process_dt = &hd_cascade_##S_##_process_dt;      \
+    };
+HD_BIND_FLAVOUR(double, f64)
+HD_BIND_FLAVOUR(float, f32)
+#undef HD_BIND_FLAVOUR
 
 // One stage's parameters as passed from Python: method, lambda1, lambda2, mu,
 // alpha, theta (h is common to every stage of a bank).
 using StageSpec = std::tuple<int, double, double, double, double, double>;
 
-hd_params_f64 make_params(int method, double h, double l1, double l2, double mu,
-                          double alpha, double theta) {
-    hd_params_f64 p;
+template <class T>
+typename Fl<T>::params make_params(int method, double h, double l1, double l2, double mu,
+                                   double alpha, double theta) {
+    typename Fl<T>::params p;
     p.method = static_cast<hd_method>(method);
-    p.h = h;
-    p.lambda1 = l1;
-    p.lambda2 = l2;
-    p.mu = mu;
-    p.alpha = alpha;
-    p.theta = theta;
+    p.h = static_cast<T>(h);
+    p.lambda1 = static_cast<T>(l1);
+    p.lambda2 = static_cast<T>(l2);
+    p.mu = static_cast<T>(mu);
+    p.alpha = static_cast<T>(alpha);
+    p.theta = static_cast<T>(theta);
     return p;
 }
 
-std::vector<hd_params_f64> make_stages(const std::vector<StageSpec> &specs, double h) {
-    std::vector<hd_params_f64> out;
+template <class T>
+std::vector<typename Fl<T>::params> make_stages(const std::vector<StageSpec> &specs, double h) {
+    std::vector<typename Fl<T>::params> out;
     out.reserve(specs.size());
     for (const auto &s : specs)
-        out.push_back(make_params(std::get<0>(s), h, std::get<1>(s), std::get<2>(s),
-                                  std::get<3>(s), std::get<4>(s), std::get<5>(s)));
+        out.push_back(make_params<T>(std::get<0>(s), h, std::get<1>(s), std::get<2>(s),
+                                     std::get<3>(s), std::get<4>(s), std::get<5>(s)));
     return out;
 }
 
@@ -77,76 +117,103 @@ std::vector<hd_params_f64> make_stages(const std::vector<StageSpec> &specs, doub
     throw nb::value_error(hd_strerror(static_cast<hd_status>(status)));
 }
 
-// ---- uniform access to the stages of the two state kinds ----
+// ---- uniform access to the stages of the two state kinds, both flavours ----
 
 inline unsigned n_stages(const hd_diff_f64 &) { return 1; }
+inline unsigned n_stages(const hd_diff_f32 &) { return 1; }
 inline unsigned n_stages(const hd_cascade_f64 &c) { return c.n_stages; }
+inline unsigned n_stages(const hd_cascade_f32 &c) { return c.n_stages; }
 inline hd_diff_f64 &stage(hd_diff_f64 &s, unsigned) { return s; }
+inline hd_diff_f32 &stage(hd_diff_f32 &s, unsigned) { return s; }
 inline hd_diff_f64 &stage(hd_cascade_f64 &c, unsigned k) { return c.stage[k]; }
+inline hd_diff_f32 &stage(hd_cascade_f32 &c, unsigned k) { return c.stage[k]; }
 inline const hd_diff_f64 &stage(const hd_diff_f64 &s, unsigned) { return s; }
+inline const hd_diff_f32 &stage(const hd_diff_f32 &s, unsigned) { return s; }
 inline const hd_diff_f64 &stage(const hd_cascade_f64 &c, unsigned k) { return c.stage[k]; }
+inline const hd_diff_f32 &stage(const hd_cascade_f32 &c, unsigned k) { return c.stage[k]; }
 
-inline void reset_one(hd_diff_f64 &s) { hd_diff_f64_reset(&s); }
-inline void reset_one(hd_cascade_f64 &c) { hd_cascade_f64_reset(&c); }
+// The kind of a state type: a single differentiator or a cascade, of real T.
+template <class S>
+struct Kind;
+template <>
+struct Kind<hd_diff_f64> { using T = double; static constexpr bool cascade = false; };
+template <>
+struct Kind<hd_diff_f32> { using T = float; static constexpr bool cascade = false; };
+template <>
+struct Kind<hd_cascade_f64> { using T = double; static constexpr bool cascade = true; };
+template <>
+struct Kind<hd_cascade_f32> { using T = float; static constexpr bool cascade = true; };
 
 // Block of n samples of C channels, planar: y (C, n), output j = 0..K in
 // rows[j], a (C, n) block of its own (one array for all outputs in `process`,
 // caller-owned separate arrays in `process_into`; the same C calls either
 // way, so the results are bitwise equal). A single differentiator runs every
-// channel in one hd_diff_f64_process_multi call (the channel loop inside the
+// channel in one process_multi call per group (the channel loop inside the
 // time loop; bitwise equal to one process call per channel); a cascade runs
 // its channels one after the other. The multi calls take at most kGroup
 // channels each: enough to overlap the recursions, few enough that the
 // 3 * kGroup streams of a planar block stay in the cache and the
-// prefetchers' reach.
+// prefetchers' reach. h: per-sample periods or nullptr.
 constexpr size_t kGroup = 16;
-inline void process_block(hd_diff_f64 *s, size_t C, const double *y, double *const *rows,
-                          size_t n) {
-    const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
-    for (size_t g = 0; g < C; g += kGroup)
-        hd_diff_f64_process_multi(s + g, std::min(kGroup, C - g), y + g * n, cs, 1,
-                                  rows[0] + g * n, rows[1] + g * n, cs, 1, n);
-}
-inline void process_block(hd_cascade_f64 *c, size_t C, const double *y, double *const *rows,
-                          size_t n) {
-    std::vector<double *> ptr(c[0].n_stages + 1);
-    for (size_t i = 0; i < C; ++i) {
-        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = rows[j] + i * n;
-        hd_cascade_f64_process(&c[i], y + i * n, ptr.data(), n);
+template <class S, class T>
+void run_block(S *s, size_t C, const T *y, const T *h, T *const *rows, size_t n) {
+    using F = Fl<T>;
+    if constexpr (!Kind<S>::cascade) {
+        const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
+        for (size_t g = 0; g < C; g += kGroup) {
+            const size_t m = std::min(kGroup, C - g);
+            if (h)
+                F::diff_multi_dt(s + g, m, y + g * n, cs, 1, h, rows[0] + g * n,
+                                 rows[1] + g * n, cs, 1, n);
+            else
+                F::diff_multi(s + g, m, y + g * n, cs, 1, rows[0] + g * n, rows[1] + g * n,
+                              cs, 1, n);
+        }
+    } else {
+        std::vector<T *> ptr(s[0].n_stages + 1);
+        for (size_t i = 0; i < C; ++i) {
+            for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = rows[j] + i * n;
+            if (h)
+                F::cascade_process_dt(&s[i], y + i * n, h, ptr.data(), n);
+            else
+                F::cascade_process(&s[i], y + i * n, ptr.data(), n);
+        }
     }
 }
-inline void process_dt_block(hd_diff_f64 *s, size_t C, const double *y, const double *h,
-                             double *const *rows, size_t n) {
-    const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
-    for (size_t g = 0; g < C; g += kGroup)
-        hd_diff_f64_process_multi_dt(s + g, std::min(kGroup, C - g), y + g * n, cs, 1, h,
-                                     rows[0] + g * n, rows[1] + g * n, cs, 1, n);
-}
-inline void process_dt_block(hd_cascade_f64 *c, size_t C, const double *y, const double *h,
-                             double *const *rows, size_t n) {
-    std::vector<double *> ptr(c[0].n_stages + 1);
-    for (size_t i = 0; i < C; ++i) {
-        for (size_t j = 0; j < ptr.size(); ++j) ptr[j] = rows[j] + i * n;
-        hd_cascade_f64_process_dt(&c[i], y + i * n, h, ptr.data(), n);
+// One sample; out: K + 1 values. dt < 0: the nominal period.
+template <class S, class T>
+void step_one(S &s, T y, T dt, bool use_dt, T *out) {
+    using F = Fl<T>;
+    if constexpr (!Kind<S>::cascade) {
+        if (use_dt)
+            F::diff_step_dt(&s, y, dt, &out[0], &out[1]);
+        else
+            F::diff_step(&s, y, &out[0], &out[1]);
+    } else {
+        if (use_dt)
+            F::cascade_step_dt(&s, y, dt, out);
+        else
+            F::cascade_step(&s, y, out);
     }
 }
-// One sample; out: K + 1 values.
-inline void step_one(hd_diff_f64 &s, double y, double *out) {
-    hd_diff_f64_step(&s, y, &out[0], &out[1]);
-}
-inline void step_one(hd_cascade_f64 &c, double y, double *out) {
-    hd_cascade_f64_step(&c, y, out);
-}
-inline void step_dt_one(hd_diff_f64 &s, double y, double dt, double *out) {
-    hd_diff_f64_step_dt(&s, y, dt, &out[0], &out[1]);
-}
-inline void step_dt_one(hd_cascade_f64 &c, double y, double dt, double *out) {
-    hd_cascade_f64_step_dt(&c, y, dt, out);
+template <class S>
+void reset_one(S &s) {
+    using F = Fl<typename Kind<S>::T>;
+    if constexpr (!Kind<S>::cascade)
+        F::diff_reset(&s);
+    else
+        F::cascade_reset(&s);
 }
 
 template <class S>
 class Bank {
 public:
+    using T = typename Kind<S>::T;
+    using YArr = CArr2T<T>;
+    using HArr = CArr1T<T>;
+    using OArr = OArr3T<T>;
+    using OArr2x = OArr2T<T>;
+
     Bank(const S &proto, size_t channels) : proto_(proto), st_(channels, proto) {}
 
     size_t channels() const { return st_.size(); }
@@ -157,14 +224,14 @@ public:
         for (auto &s : st_) reset_one(s);
     }
 
-    void process(CArr2 y, OArr3 out) {
+    void process(YArr y, OArr out) {
         const size_t C = check_block(y, out);
         const size_t n = y.shape(1);
         if (C == 0 || n == 0) return;
         run(y, nullptr, split(out.data(), C, n));
     }
 
-    void process_dt(CArr2 y, CArr1 h, OArr3 out) {
+    void process_dt(YArr y, HArr h, OArr out) {
         const size_t C = check_block(y, out);
         const size_t n = y.shape(1);
         check_periods(h, n);
@@ -175,54 +242,37 @@ public:
     // Caller-owned outputs: outs is a sequence of K+1 arrays (C, n), one per
     // output, each C-contiguous (the Python layer checks dtype, writeability
     // and overlaps before calling).
-    void process_into(CArr2 y, std::vector<OArr2> outs) {
+    void process_into(YArr y, std::vector<OArr2x> outs) {
         const size_t n = y.shape(1);
-        const std::vector<double *> rows = check_outs(y, outs);
+        const std::vector<T *> rows = check_outs(y, outs);
         if (y.shape(0) == 0 || n == 0) return;
         run(y, nullptr, rows);
     }
 
-    void process_dt_into(CArr2 y, CArr1 h, std::vector<OArr2> outs) {
+    void process_dt_into(YArr y, HArr h, std::vector<OArr2x> outs) {
         const size_t n = y.shape(1);
-        const std::vector<double *> rows = check_outs(y, outs);
+        const std::vector<T *> rows = check_outs(y, outs);
         check_periods(h, n);
         if (y.shape(0) == 0 || n == 0) return;
         run(y, h.data(), rows);
     }
 
     // One sample per channel: y (C,), out (K+1, C).
-    void step(CArr1 y, OArr2 out) {
-        const size_t C = check_sample(y, out);
-        double buf[HD_CASCADE_MAX_STAGES + 1];
-        const unsigned K1 = outputs();
-        for (size_t c = 0; c < C; ++c) {
-            step_one(st_[c], y.data()[c], buf);
-            for (unsigned j = 0; j < K1; ++j) out.data()[j * C + c] = buf[j];
-        }
-    }
-
-    void step_dt(CArr1 y, double dt, OArr2 out) {
-        const size_t C = check_sample(y, out);
-        double buf[HD_CASCADE_MAX_STAGES + 1];
-        const unsigned K1 = outputs();
-        for (size_t c = 0; c < C; ++c) {
-            step_dt_one(st_[c], y.data()[c], dt, buf);
-            for (unsigned j = 0; j < K1; ++j) out.data()[j * C + c] = buf[j];
-        }
-    }
+    void step(HArr y, OArr2x out) { step_all(y, out, T(0), false); }
+    void step_dt(HArr y, double dt, OArr2x out) { step_all(y, out, static_cast<T>(dt), true); }
 
     // Scalar fast path of the streaming objects (one channel): K+1 floats.
     nb::tuple step1(double y) {
         if (st_.size() != 1) throw nb::value_error("step1: the bank must have one channel");
-        double buf[HD_CASCADE_MAX_STAGES + 1];
-        step_one(st_[0], y, buf);
+        T buf[HD_CASCADE_MAX_STAGES + 1];
+        step_one(st_[0], static_cast<T>(y), T(0), false, buf);
         return pack(buf);
     }
 
     nb::tuple step1_dt(double y, double dt) {
         if (st_.size() != 1) throw nb::value_error("step1_dt: the bank must have one channel");
-        double buf[HD_CASCADE_MAX_STAGES + 1];
-        step_dt_one(st_[0], y, dt, buf);
+        T buf[HD_CASCADE_MAX_STAGES + 1];
+        step_one(st_[0], static_cast<T>(y), static_cast<T>(dt), true, buf);
         return pack(buf);
     }
 
@@ -238,7 +288,7 @@ public:
         uint64_t *q = counts.data();
         for (size_t c = 0; c < st_.size(); ++c) {
             for (unsigned k = 0; k < K; ++k) {
-                const hd_diff_f64 &d = stage(st_[c], k);
+                const auto &d = stage(st_[c], k);
                 const size_t i = c * K + k;
                 r[0 * m + i] = d.z1;
                 r[1 * m + i] = d.z2;
@@ -254,7 +304,8 @@ public:
         }
     }
 
-    // Rebuilds every struct from a fresh init (proto_) and sets the fields.
+    // Rebuilds every struct from a fresh init (proto_) and sets the fields
+    // (rounded to T; a value finite in double but not in T is refused).
     // Returns "" on success, else a message naming the bad field (nothing is
     // changed then).
     std::string load(CArr2 reals, CU64_2 counts) {
@@ -267,24 +318,26 @@ public:
         std::vector<S> next(st_.size(), proto_);
         for (size_t c = 0; c < next.size(); ++c) {
             for (unsigned k = 0; k < K; ++k) {
-                hd_diff_f64 &d = stage(next[c], k);
+                auto &d = stage(next[c], k);
                 const size_t i = c * K + k;
                 const bool on = q[0 * m + i] != 0;
-                const double g = r[3 * m + i];
-                if (!std::isfinite(g) || g < 0.0)
+                const T g = static_cast<T>(r[3 * m + i]);
+                if (!std::isfinite(g) || g < T(0))
                     return "gap must be finite and >= 0 (channel-stage index " +
                            std::to_string(i) + ")";
+                T v[3];
+                for (int f = 0; f < 3; ++f) v[f] = static_cast<T>(r[f * m + i]);
                 if (on) {
                     const char *names[3] = {"z1", "z2", "eps"};
                     for (int f = 0; f < 3; ++f)
-                        if (!std::isfinite(r[f * m + i]))
+                        if (!std::isfinite(v[f]))
                             return std::string(names[f]) +
                                    " must be finite in a started state (channel-stage index " +
                                    std::to_string(i) + ")";
                 }
-                d.z1 = r[0 * m + i];
-                d.z2 = r[1 * m + i];
-                d.eps = r[2 * m + i];
+                d.z1 = v[0];
+                d.z2 = v[1];
+                d.eps = v[2];
                 d.gap = g;
                 d.started = on ? 1 : 0;
                 d.diag.steps = q[1 * m + i];
@@ -309,7 +362,7 @@ private:
                                       .c_str());
     }
 
-    size_t check_block(const CArr2 &y, const OArr3 &out) const {
+    size_t check_block(const YArr &y, const OArr &out) const {
         const size_t C = st_.size();
         if (y.shape(0) != C)
             throw nb::value_error("process: y has a wrong number of channels");
@@ -318,24 +371,24 @@ private:
         return C;
     }
 
-    static void check_periods(const CArr1 &h, size_t n) {
+    static void check_periods(const HArr &h, size_t n) {
         if (h.shape(0) != n)
             throw nb::value_error("process_dt: h must have one period per sample");
     }
 
-    std::vector<double *> split(double *out, size_t C, size_t n) const {
-        std::vector<double *> rows(outputs());
+    std::vector<T *> split(T *out, size_t C, size_t n) const {
+        std::vector<T *> rows(outputs());
         for (size_t j = 0; j < rows.size(); ++j) rows[j] = out + j * C * n;
         return rows;
     }
 
-    std::vector<double *> check_outs(const CArr2 &y, std::vector<OArr2> &outs) const {
+    std::vector<T *> check_outs(const YArr &y, std::vector<OArr2x> &outs) const {
         const size_t C = st_.size();
         if (y.shape(0) != C)
             throw nb::value_error("process: y has a wrong number of channels");
         if (outs.size() != outputs())
             throw nb::value_error("process_into: outs must hold one array per output");
-        std::vector<double *> rows(outs.size());
+        std::vector<T *> rows(outs.size());
         for (size_t j = 0; j < outs.size(); ++j) {
             if (outs[j].shape(0) != C || outs[j].shape(1) != y.shape(1))
                 throw nb::value_error("process_into: each out must be shaped (channels, samples)");
@@ -345,29 +398,31 @@ private:
     }
 
     // y (C, n), optional periods h (n,), output rows: the C calls, GIL released.
-    void run(const CArr2 &y, const double *h, const std::vector<double *> &rows) {
+    void run(const YArr &y, const T *h, const std::vector<T *> &rows) {
         const size_t C = st_.size();
         const size_t n = y.shape(1);
-        const double *yp = y.data();
+        const T *yp = y.data();
         nb::gil_scoped_release release;
-        if (h)
-            process_dt_block(st_.data(), C, yp, h, rows.data(), n);
-        else
-            process_block(st_.data(), C, yp, rows.data(), n);
+        run_block(st_.data(), C, yp, h, rows.data(), n);
     }
 
-    size_t check_sample(const CArr1 &y, const OArr2 &out) const {
+    void step_all(const HArr &y, OArr2x &out, T dt, bool use_dt) {
         const size_t C = st_.size();
         if (y.shape(0) != C) throw nb::value_error("step: y has a wrong number of channels");
         if (out.shape(0) != outputs() || out.shape(1) != C)
             throw nb::value_error("step: out must be shaped (outputs, channels)");
-        return C;
+        T buf[HD_CASCADE_MAX_STAGES + 1];
+        const unsigned K1 = outputs();
+        for (size_t c = 0; c < C; ++c) {
+            step_one(st_[c], y.data()[c], dt, use_dt, buf);
+            for (unsigned j = 0; j < K1; ++j) out.data()[j * C + c] = buf[j];
+        }
     }
 
-    nb::tuple pack(const double *buf) const {
+    nb::tuple pack(const T *buf) const {
         const unsigned K1 = outputs();
         nb::list l;
-        for (unsigned j = 0; j < K1; ++j) l.append(nb::float_(buf[j]));
+        for (unsigned j = 0; j < K1; ++j) l.append(nb::float_(static_cast<double>(buf[j])));
         return nb::tuple(l);
     }
 
@@ -375,24 +430,26 @@ private:
     std::vector<S> st_;  // one per channel
 };
 
-using DiffBank = Bank<hd_diff_f64>;
-using CascadeBank = Bank<hd_cascade_f64>;
-
-DiffBank *new_diff_bank(int method, double h, double l1, double l2, double mu, double alpha,
-                        double theta, size_t channels) {
-    hd_params_f64 p = make_params(method, h, l1, l2, mu, alpha, theta);
-    hd_diff_f64 proto;
-    const hd_status s = hd_diff_f64_init(&proto, &p);
+template <class T>
+Bank<typename Fl<T>::diff> *new_diff_bank(int method, double h, double l1, double l2,
+                                          double mu, double alpha, double theta,
+                                          size_t channels) {
+    auto p = make_params<T>(method, h, l1, l2, mu, alpha, theta);
+    typename Fl<T>::diff proto;
+    const hd_status s = Fl<T>::diff_init(&proto, &p);
     if (s != HD_OK) fail_status(s);
-    return new DiffBank(proto, channels);
+    return new Bank<typename Fl<T>::diff>(proto, channels);
 }
 
-CascadeBank *new_cascade_bank(const std::vector<StageSpec> &specs, double h, size_t channels) {
-    std::vector<hd_params_f64> p = make_stages(specs, h);
-    hd_cascade_f64 proto;
-    const hd_status s = hd_cascade_f64_init(&proto, p.data(), static_cast<unsigned>(p.size()));
+template <class T>
+Bank<typename Fl<T>::cascade> *new_cascade_bank(const std::vector<StageSpec> &specs, double h,
+                                                size_t channels) {
+    std::vector<typename Fl<T>::params> p = make_stages<T>(specs, h);
+    typename Fl<T>::cascade proto;
+    const hd_status s =
+        Fl<T>::cascade_init(&proto, p.data(), static_cast<unsigned>(p.size()));
     if (s != HD_OK) fail_status(s);
-    return new CascadeBank(proto, channels);
+    return new Bank<typename Fl<T>::cascade>(proto, channels);
 }
 
 template <class B>
@@ -482,7 +539,7 @@ NB_MODULE(_core, m) {
     m.def("diff_check",
           [](int method, double h, double l1, double l2, double mu, double alpha,
              double theta) {
-              hd_params_f64 p = make_params(method, h, l1, l2, mu, alpha, theta);
+              hd_params_f64 p = make_params<double>(method, h, l1, l2, mu, alpha, theta);
               hd_diff_f64 tmp;
               return static_cast<int>(hd_diff_f64_init(&tmp, &p));
           },
@@ -491,8 +548,8 @@ NB_MODULE(_core, m) {
           "Status of hd_diff_f64_init for these parameters (the C ranges are the truth).");
     m.def("cascade_check",
           [](const std::vector<StageSpec> &specs, double h) {
-              std::vector<hd_params_f64> p = make_stages(specs, h);
-              p.push_back(make_params(0, h, 1.0, 1.0, 1.0, 1.0, 0.0));  // never read: keeps
+              std::vector<hd_params_f64> p = make_stages<double>(specs, h);
+              p.push_back(make_params<double>(0, h, 1.0, 1.0, 1.0, 1.0, 0.0));  // never read: keeps
               hd_cascade_f64 tmp;                                   // data() non-NULL
               return static_cast<int>(
                   hd_cascade_f64_init(&tmp, p.data(), static_cast<unsigned>(specs.size())));
@@ -500,13 +557,25 @@ NB_MODULE(_core, m) {
           nb::arg("stages"), nb::arg("h"),
           "Status of hd_cascade_f64_init; stages: (method, lambda1, lambda2, mu, alpha, theta).");
 
-    bind_bank<DiffBank>(m, "DiffBank", "One hd_diff_f64 state per channel.");
-    m.def("new_diff_bank", &new_diff_bank, nb::arg("method"), nb::arg("h"), nb::arg("lambda1"),
-          nb::arg("lambda2"), nb::arg("mu"), nb::arg("alpha"), nb::arg("theta"),
+    bind_bank<Bank<hd_diff_f64>>(m, "DiffBank", "One hd_diff_f64 state per channel.");
+    m.def("new_diff_bank", &new_diff_bank<double>, nb::arg("method"), nb::arg("h"),
+          nb::arg("lambda1"), nb::arg("lambda2"), nb::arg("mu"), nb::arg("alpha"),
+          nb::arg("theta"), nb::arg("channels"), nb::rv_policy::take_ownership);
+    bind_bank<Bank<hd_cascade_f64>>(m, "CascadeBank", "One hd_cascade_f64 state per channel.");
+    m.def("new_cascade_bank", &new_cascade_bank<double>, nb::arg("stages"), nb::arg("h"),
           nb::arg("channels"), nb::rv_policy::take_ownership);
-    bind_bank<CascadeBank>(m, "CascadeBank", "One hd_cascade_f64 state per channel.");
-    m.def("new_cascade_bank", &new_cascade_bank, nb::arg("stages"), nb::arg("h"),
-          nb::arg("channels"), nb::rv_policy::take_ownership);
+    // float flavour: the same banks over hd_*_f32 and float32 arrays
+    bind_bank<Bank<hd_diff_f32>>(m, "DiffBankF32",
+                                 "One hd_diff_f32 state per channel (float32 arrays).");
+    m.def("new_diff_bank_f32", &new_diff_bank<float>, nb::arg("method"), nb::arg("h"),
+          nb::arg("lambda1"), nb::arg("lambda2"), nb::arg("mu"), nb::arg("alpha"),
+          nb::arg("theta"), nb::arg("channels"), nb::rv_policy::take_ownership,
+          "hd_diff_f32_init of the parameters rounded to float; ValueError if invalid.");
+    bind_bank<Bank<hd_cascade_f32>>(m, "CascadeBankF32",
+                                    "One hd_cascade_f32 state per channel (float32 arrays).");
+    m.def("new_cascade_bank_f32", &new_cascade_bank<float>, nb::arg("stages"), nb::arg("h"),
+          nb::arg("channels"), nb::rv_policy::take_ownership,
+          "hd_cascade_f32_init of the stages rounded to float; ValueError if invalid.");
     bind_family(m);
     bind_linear(m);  // linear peers: _linear.cpp
     void bind_population(nb::module_ &); bind_population(m);  // _population.cpp

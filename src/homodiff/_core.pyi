@@ -146,6 +146,118 @@ class CascadeBank:
 
 def new_cascade_bank(stages: Sequence[tuple[int, float, float, float, float, float]], h: float, channels: int) -> CascadeBank: ...
 
+class DiffBankF32:
+    """One hd_diff_f32 state per channel (float32 arrays)."""
+
+    @property
+    def channels(self) -> int: ...
+
+    @property
+    def stages(self) -> int: ...
+
+    @property
+    def outputs(self) -> int: ...
+
+    def reset(self) -> None:
+        """Every channel back to its fresh init state."""
+
+    def process(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')]) -> None:
+        """y (C, n) -> out (K+1, C, n); GIL released."""
+
+    def process_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], h: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')]) -> None:
+        """y (C, n), per-sample periods h (n,) -> out (K+1, C, n); GIL released."""
+
+    def process_into(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], outs: Sequence[Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]]) -> None:
+        """y (C, n) -> outs: K+1 caller-owned arrays (C, n); GIL released."""
+
+    def process_dt_into(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], h: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], outs: Sequence[Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]]) -> None:
+        """
+        y (C, n), per-sample periods h (n,) -> outs: K+1 arrays (C, n); GIL released.
+        """
+
+    def step(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """One sample per channel: y (C,) -> out (K+1, C)."""
+
+    def step_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], dt: float, out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """One sample per channel with period dt: y (C,) -> out (K+1, C)."""
+
+    def step1(self, y: float) -> tuple:
+        """One channel, one sample -> K+1 floats."""
+
+    def step1_dt(self, y: float, dt: float) -> tuple:
+        """One channel, one sample with period dt -> K+1 floats."""
+
+    def dump(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu')], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """
+        Copies the C states into reals (4, C*K: z1, z2, eps, gap) and counts (6, C*K: started, steps, inside_sd, inside_sd2, rejected, saturated).
+        """
+
+    def load(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> str:
+        """
+        Rebuilds the C states from the arrays of dump; returns '' or an error message (then nothing changed).
+        """
+
+def new_diff_bank_f32(method: int, h: float, lambda1: float, lambda2: float, mu: float, alpha: float, theta: float, channels: int) -> DiffBankF32:
+    """
+    hd_diff_f32_init of the parameters rounded to float; ValueError if invalid.
+    """
+
+class CascadeBankF32:
+    """One hd_cascade_f32 state per channel (float32 arrays)."""
+
+    @property
+    def channels(self) -> int: ...
+
+    @property
+    def stages(self) -> int: ...
+
+    @property
+    def outputs(self) -> int: ...
+
+    def reset(self) -> None:
+        """Every channel back to its fresh init state."""
+
+    def process(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')]) -> None:
+        """y (C, n) -> out (K+1, C, n); GIL released."""
+
+    def process_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], h: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')]) -> None:
+        """y (C, n), per-sample periods h (n,) -> out (K+1, C, n); GIL released."""
+
+    def process_into(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], outs: Sequence[Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]]) -> None:
+        """y (C, n) -> outs: K+1 caller-owned arrays (C, n); GIL released."""
+
+    def process_dt_into(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], h: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], outs: Sequence[Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]]) -> None:
+        """
+        y (C, n), per-sample periods h (n,) -> outs: K+1 arrays (C, n); GIL released.
+        """
+
+    def step(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """One sample per channel: y (C,) -> out (K+1, C)."""
+
+    def step_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], dt: float, out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """One sample per channel with period dt: y (C,) -> out (K+1, C)."""
+
+    def step1(self, y: float) -> tuple:
+        """One channel, one sample -> K+1 floats."""
+
+    def step1_dt(self, y: float, dt: float) -> tuple:
+        """One channel, one sample with period dt -> K+1 floats."""
+
+    def dump(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu')], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu')]) -> None:
+        """
+        Copies the C states into reals (4, C*K: z1, z2, eps, gap) and counts (6, C*K: started, steps, inside_sd, inside_sd2, rejected, saturated).
+        """
+
+    def load(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> str:
+        """
+        Rebuilds the C states from the arrays of dump; returns '' or an error message (then nothing changed).
+        """
+
+def new_cascade_bank_f32(stages: Sequence[tuple[int, float, float, float, float, float]], h: float, channels: int) -> CascadeBankF32:
+    """
+    hd_cascade_f32_init of the stages rounded to float; ValueError if invalid.
+    """
+
 MAX_ORDER: int = 7
 
 FAMILY_FIELDS: int = 16
@@ -173,6 +285,9 @@ def pole_gains(order: int, delta: float) -> list[float]:
 def family_check(row: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)]) -> int:
     """Status of hd_ndiff_f64_init for one parameter row."""
 
+def family_check_f32(row: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)]) -> int:
+    """Status of hd_ndiff_f32_init for one row rounded to float."""
+
 class FamilyBank:
     """One hd_ndiff_f64 state per channel."""
 
@@ -197,6 +312,34 @@ class FamilyBank:
     def load(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> None: ...
 
 def new_family_bank(params: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> FamilyBank: ...
+
+class FamilyBankF32:
+    """One hd_ndiff_f32 state per channel (float32 arrays)."""
+
+    @property
+    def channels(self) -> int: ...
+
+    @property
+    def rows(self) -> int: ...
+
+    def reset(self) -> None: ...
+
+    def process(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')], threads: int = 1) -> int: ...
+
+    def process_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], h: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu')], threads: int = 1) -> int: ...
+
+    def step(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> int: ...
+
+    def step_dt(self, y: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)], dt: float, out: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu')]) -> int: ...
+
+    def dump(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu')], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu')]) -> None: ...
+
+    def load(self, reals: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], counts: Annotated[NDArray[numpy.uint64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> None: ...
+
+def new_family_bank_f32(params: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> FamilyBankF32:
+    """
+    A bank of hd_ndiff_f32 states from float64 parameter rows (rounded to float).
+    """
 
 LINEAR_KALMAN: int = 0
 

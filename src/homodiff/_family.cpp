@@ -1,20 +1,23 @@
 // homodiff._core, family part: thin binding of the arbitrary-order family
-// (hd_ndiff_f64, core/include/homodiff/homodiff_family.h).
+// (hd_ndiff_f64 and hd_ndiff_f32, core/include/homodiff/homodiff_family.h).
 //
 // No policy here (that is homodiff/_family.py): a FamilyBank holds one C
 // state per channel, each with its own parameter set (a population of
-// parameter sets is a bank of channels), and runs hd_ndiff_f64_process_multi
-// over C-contiguous float64 arrays y (C, n) -> out (K, C, n), K = the largest
+// parameter sets is a bank of channels), and runs hd_ndiff_*_process_multi
+// over C-contiguous arrays y (C, n) -> out (K, C, n), K = the largest
 // order + 1 (rows past a channel's own order are left untouched), with the
 // GIL released, optionally on several threads (channels split in contiguous
 // ranges; each channel's recursion is independent, so the results do not
-// depend on the thread count).
+// depend on the thread count). FamilyBank runs the double flavour over float64
+// arrays, FamilyBankF32 the float flavour over float32 arrays (one template).
 //
 // Parameters come as a float64 array (C, FIELDS): scheme, order, n_filter,
 // h, alpha, theta, flags, r, k_0 ... k_7 (FIELDS = 8 + HD_MAX_STATES).
 // Saved states are two arrays: reals (C, 2 * HD_MAX_STATES + 1) = z, w, gap
 // and counts (C, 4 + HD_MAX_STATES) = started, steps, rejected, saturated,
-// inside[].
+// inside[]. Parameters and saved reals are float64 for both flavours (rounded
+// to float by the f32 bank; a float widens exactly, so an f32 state saved and
+// loaded again is bitwise the same).
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -40,12 +43,38 @@ constexpr size_t kFields = 8 + HD_MAX_STATES;
 constexpr size_t kReals = 2 * HD_MAX_STATES + 1;
 constexpr size_t kCounts = 4 + HD_MAX_STATES;
 
-using CArr2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using CArr1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using OArr3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
-using OArr2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using CArr2T = nb::ndarray<const T, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using CArr1T = nb::ndarray<const T, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using OArr3T = nb::ndarray<T, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using OArr2T = nb::ndarray<T, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using CArr2 = CArr2T<double>;
+using CArr1 = CArr1T<double>;
+using OArr2 = OArr2T<double>;
 using OU64 = nb::ndarray<uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using CU64 = nb::ndarray<const uint64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+// The family's C API of one flavour (homodiff_family.h), by its real type.
+template <class T>
+struct NFl;
+#define HD_BIND_NFLAVOUR(T_, S_)                                                       \
+    template <>                                                                        \
+    struct NFl<T_> {                                                                   \
+        using params = hd_nparams_##S_;                                                \
+        using state = hd_ndiff_##S_;                                                   \
+        static constexpr auto init = &hd_ndiff_##S_##_init;                            \
+        static constexpr auto reset = &hd_ndiff_##S_##_reset;                          \
+        static constexpr auto step = &hd_ndiff_##S_##_step;                            \
+        static constexpr auto step_dt = &hd_ndiff_##S_##_step_dt;                      \
+        static constexpr auto multi = &hd_ndiff_##S_##_process_multi;                  \
+        static constexpr auto multi_dt = &hd_ndiff_##S_##_process_multi_dt;            \
+    };
+HD_BIND_NFLAVOUR(double, f64)
+HD_BIND_NFLAVOUR(float, f32)
+#undef HD_BIND_NFLAVOUR
 
 [[noreturn]] void fail(int status, size_t channel) {
     throw nb::value_error((std::string(hd_strerror(static_cast<hd_status>(status))) +
@@ -53,67 +82,73 @@ using CU64 = nb::ndarray<const uint64_t, nb::ndim<2>, nb::c_contig, nb::device::
                               .c_str());
 }
 
-hd_nparams_f64 params_of(const double *row) {
-    hd_nparams_f64 p{};
+template <class T>
+typename NFl<T>::params params_of(const double *row) {
+    typename NFl<T>::params p{};
     p.scheme = static_cast<hd_scheme>(static_cast<int>(row[0]));
     p.order = static_cast<unsigned>(row[1]);
     p.n_filter = static_cast<unsigned>(row[2]);
-    p.h = row[3];
-    p.alpha = row[4];
-    p.theta = row[5];
+    p.h = static_cast<T>(row[3]);
+    p.alpha = static_cast<T>(row[4]);
+    p.theta = static_cast<T>(row[5]);
     p.flags = static_cast<int>(row[6]);
-    p.r = row[7];
-    for (size_t i = 0; i < HD_MAX_STATES; ++i) p.gains[i] = row[8 + i];
+    p.r = static_cast<T>(row[7]);
+    for (size_t i = 0; i < HD_MAX_STATES; ++i) p.gains[i] = static_cast<T>(row[8 + i]);
     return p;
 }
 
-// Status of hd_ndiff_f64_init for one row, the integer fields checked first
+// Status of hd_ndiff_*_init for one row, the integer fields checked first
 // (a negative or fractional value is not a valid unsigned).
+template <class T>
 int check_row(const double *row) {
     for (int j : {0, 1, 2, 6}) {
         if (!(row[j] >= 0 && row[j] <= 1e6 && row[j] == std::floor(row[j])))
             return j == 0 ? HD_ERR_SCHEME : (j == 6 ? HD_ERR_FLAGS : HD_ERR_ORDER);
     }
-    hd_nparams_f64 p = params_of(row);
-    hd_ndiff_f64 tmp;
-    return static_cast<int>(hd_ndiff_f64_init(&tmp, &p));
+    auto p = params_of<T>(row);
+    typename NFl<T>::state tmp;
+    return static_cast<int>(NFl<T>::init(&tmp, &p));
 }
 
+template <class T>
 struct FamilyBank {
-    std::vector<hd_ndiff_f64> s;
+    using F = NFl<T>;
+    using YArr = CArr2T<T>;
+    using HArr = CArr1T<T>;
+    using OArr = OArr3T<T>;
+    using OArr2x = OArr2T<T>;
+    std::vector<typename F::state> s;
     unsigned rows = 1;  // K = max order + 1
 
     size_t channels() const { return s.size(); }
 
-    void check_y(const CArr2 &y) const {
+    void check_y(const YArr &y) const {
         if (y.shape(0) != s.size())
             throw nb::value_error("y: first dimension must be the bank's channel count");
     }
-    void check_out(const OArr3 &out, size_t n) const {
+    void check_out(const OArr &out, size_t n) const {
         if (out.shape(0) != rows || out.shape(1) != s.size() || out.shape(2) != n)
             throw nb::value_error("out: shape must be (max order + 1, channels, samples)");
     }
 
-    int run(const double *y, const double *h, double *out, size_t n, int threads) {
+    int run(const T *y, const T *h, T *out, size_t n, int threads) {
         const size_t C = s.size();
         const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
         auto part = [&](size_t c0, size_t c1, int *status) {
-            double *ptr[HD_MAX_STATES] = {nullptr};
+            T *ptr[HD_MAX_STATES] = {nullptr};
             for (unsigned j = 0; j < rows; ++j) ptr[j] = out + (j * C + c0) * n;
-            *status = h ? hd_ndiff_f64_process_multi_dt(&s[c0], c1 - c0, y + c0 * n, cs, 1, h,
-                                                        ptr, cs, 1, n)
-                        : hd_ndiff_f64_process_multi(&s[c0], c1 - c0, y + c0 * n, cs, 1, ptr,
-                                                     cs, 1, n);
+            *status = h ? F::multi_dt(&s[c0], c1 - c0, y + c0 * n, cs, 1, h, ptr, cs, 1, n)
+                        : F::multi(&s[c0], c1 - c0, y + c0 * n, cs, 1, ptr, cs, 1, n);
         };
-        size_t T = static_cast<size_t>(std::max(1, threads));
-        T = std::min(T, C == 0 ? size_t(1) : C);
-        std::vector<int> st(T, HD_OK);
-        if (T <= 1) {
+        size_t nt = static_cast<size_t>(std::max(1, threads));
+        nt = std::min(nt, C == 0 ? size_t(1) : C);
+        std::vector<int> st(nt, HD_OK);
+        if (nt <= 1) {
             part(0, C, &st[0]);
         } else {
             std::vector<std::thread> pool;
-            for (size_t t = 0; t < T; ++t) {
-                const size_t c0 = C * t / T, c1 = C * (t + 1) / T;
+            for (size_t t = 0; t < nt; ++t) {
+                const size_t c0 = C * t / nt, c1 = C * (t + 1) / nt;
                 pool.emplace_back(part, c0, c1, &st[t]);
             }
             for (auto &th : pool) th.join();
@@ -124,14 +159,14 @@ struct FamilyBank {
         return last;
     }
 
-    int process(const CArr2 &y, OArr3 out, int threads) {
+    int process(const YArr &y, OArr out, int threads) {
         check_y(y);
         const size_t n = y.shape(1);
         check_out(out, n);
         nb::gil_scoped_release release;
         return run(y.data(), nullptr, out.data(), n, threads);
     }
-    int process_dt(const CArr2 &y, const CArr1 &h, OArr3 out, int threads) {
+    int process_dt(const YArr &y, const HArr &h, OArr out, int threads) {
         check_y(y);
         const size_t n = y.shape(1);
         if (h.shape(0) != n) throw nb::value_error("h: one period per sample");
@@ -140,23 +175,23 @@ struct FamilyBank {
         return run(y.data(), h.data(), out.data(), n, threads);
     }
     // One sample of every channel: y (C,), out (K, C).
-    int step(const CArr1 &y, OArr2 out, double dt, bool use_dt) {
+    int step(const HArr &y, OArr2x out, double dt, bool use_dt) {
         const size_t C = s.size();
         if (y.shape(0) != C) throw nb::value_error("y: one value per channel");
         if (out.shape(0) != rows || out.shape(1) != C)
             throw nb::value_error("out: shape must be (max order + 1, channels)");
         int last = HD_OK;
-        double v[HD_MAX_STATES];
+        T v[HD_MAX_STATES];
         for (size_t c = 0; c < C; ++c) {
-            const int st = use_dt ? hd_ndiff_f64_step_dt(&s[c], y.data()[c], dt, v)
-                                  : hd_ndiff_f64_step(&s[c], y.data()[c], v);
+            const int st = use_dt ? F::step_dt(&s[c], y.data()[c], static_cast<T>(dt), v)
+                                  : F::step(&s[c], y.data()[c], v);
             if (st != HD_OK) last = st;
             for (unsigned j = 0; j <= s[c].p.order; ++j) out.data()[j * C + c] = v[j];
         }
         return last;
     }
     void reset() {
-        for (auto &x : s) hd_ndiff_f64_reset(&x);
+        for (auto &x : s) F::reset(&x);
     }
     void dump(OArr2 reals, OU64 counts) const {
         const size_t C = s.size();
@@ -187,8 +222,9 @@ struct FamilyBank {
             throw nb::value_error("state: reals (C, 2*MAX_STATES+1), counts (C, 4+MAX_STATES)");
         for (size_t c = 0; c < C; ++c) {
             const double *r = reals.data() + c * kReals;
-            for (size_t i = 0; i < kReals; ++i)
-                if (!std::isfinite(r[i])) throw nb::value_error("state: values must be finite");
+            for (size_t i = 0; i < kReals; ++i)  // finite once rounded to T
+                if (!std::isfinite(static_cast<T>(r[i])))
+                    throw nb::value_error("state: values must be finite");
             if (!(r[2 * HD_MAX_STATES] >= 0))
                 throw nb::value_error("state: gap must be >= 0");
             if (counts.data()[c * kCounts] > 1)
@@ -197,13 +233,13 @@ struct FamilyBank {
         for (size_t c = 0; c < C; ++c) {
             const double *r = reals.data() + c * kReals;
             const uint64_t *k = counts.data() + c * kCounts;
-            hd_ndiff_f64_reset(&s[c]);
+            F::reset(&s[c]);
             for (size_t i = 0; i < HD_MAX_STATES; ++i) {
-                s[c].z[i] = r[i];
-                s[c].w[i] = r[HD_MAX_STATES + i];
+                s[c].z[i] = static_cast<T>(r[i]);
+                s[c].w[i] = static_cast<T>(r[HD_MAX_STATES + i]);
                 s[c].diag.inside[i] = k[4 + i];
             }
-            s[c].gap = r[2 * HD_MAX_STATES];
+            s[c].gap = static_cast<T>(r[2 * HD_MAX_STATES]);
             s[c].started = static_cast<int>(k[0]);
             s[c].diag.steps = k[1];
             s[c].diag.rejected = k[2];
@@ -212,26 +248,49 @@ struct FamilyBank {
     }
 };
 
-FamilyBank *new_family_bank(const CArr2 &params) {
+template <class T>
+FamilyBank<T> *new_family_bank(const CArr2 &params) {
     if (params.shape(1) != kFields)
         throw nb::value_error("params: shape must be (channels, FIELDS)");
-    auto *b = new FamilyBank();
+    auto *b = new FamilyBank<T>();
     const size_t C = params.shape(0);
     b->s.resize(C);
     unsigned K = 1;
     for (size_t c = 0; c < C; ++c) {
         const double *row = params.data() + c * kFields;
-        const int st = check_row(row);
+        const int st = check_row<T>(row);
         if (st != HD_OK) {
             delete b;
             fail(st, c);
         }
-        hd_nparams_f64 p = params_of(row);
-        hd_ndiff_f64_init(&b->s[c], &p);
+        auto p = params_of<T>(row);
+        NFl<T>::init(&b->s[c], &p);
         K = std::max(K, p.order + 1);
     }
     b->rows = K;
     return b;
+}
+
+template <class T>
+void bind_family_bank(nb::module_ &m, const char *name, const char *doc) {
+    using B = FamilyBank<T>;
+    using HArr = typename B::HArr;
+    using OArr2x = typename B::OArr2x;
+    nb::class_<B>(m, name, doc)
+        .def_prop_ro("channels", &B::channels)
+        .def_prop_ro("rows", [](const B &b) { return b.rows; })
+        .def("reset", &B::reset)
+        .def("process", &B::process, nb::arg("y"), nb::arg("out").noconvert(),
+             nb::arg("threads") = 1)
+        .def("process_dt", &B::process_dt, nb::arg("y"), nb::arg("h"),
+             nb::arg("out").noconvert(), nb::arg("threads") = 1)
+        .def("step", [](B &b, const HArr &y, OArr2x out) { return b.step(y, out, 0, false); },
+             nb::arg("y"), nb::arg("out").noconvert())
+        .def("step_dt",
+             [](B &b, const HArr &y, double dt, OArr2x out) { return b.step(y, out, dt, true); },
+             nb::arg("y"), nb::arg("dt"), nb::arg("out").noconvert())
+        .def("dump", &B::dump, nb::arg("reals").noconvert(), nb::arg("counts").noconvert())
+        .def("load", &B::load, nb::arg("reals"), nb::arg("counts"));
 }
 
 }  // namespace
@@ -290,25 +349,22 @@ void bind_family(nb::module_ &m) {
     m.def("family_check",
           [](const CArr1 &row) {
               if (row.shape(0) != kFields) throw nb::value_error("row: FIELDS values");
-              return check_row(row.data());
+              return check_row<double>(row.data());
           },
           nb::arg("row"), "Status of hd_ndiff_f64_init for one parameter row.");
 
-    nb::class_<FamilyBank>(m, "FamilyBank", "One hd_ndiff_f64 state per channel.")
-        .def_prop_ro("channels", &FamilyBank::channels)
-        .def_prop_ro("rows", [](const FamilyBank &b) { return b.rows; })
-        .def("reset", &FamilyBank::reset)
-        .def("process", &FamilyBank::process, nb::arg("y"), nb::arg("out").noconvert(),
-             nb::arg("threads") = 1)
-        .def("process_dt", &FamilyBank::process_dt, nb::arg("y"), nb::arg("h"),
-             nb::arg("out").noconvert(), nb::arg("threads") = 1)
-        .def("step", [](FamilyBank &b, const CArr1 &y, OArr2 out) { return b.step(y, out, 0, false); },
-             nb::arg("y"), nb::arg("out").noconvert())
-        .def("step_dt", [](FamilyBank &b, const CArr1 &y, double dt, OArr2 out) {
-                 return b.step(y, out, dt, true);
-             },
-             nb::arg("y"), nb::arg("dt"), nb::arg("out").noconvert())
-        .def("dump", &FamilyBank::dump, nb::arg("reals").noconvert(), nb::arg("counts").noconvert())
-        .def("load", &FamilyBank::load, nb::arg("reals"), nb::arg("counts"));
-    m.def("new_family_bank", &new_family_bank, nb::arg("params"), nb::rv_policy::take_ownership);
+    m.def("family_check_f32",
+          [](const CArr1 &row) {
+              if (row.shape(0) != kFields) throw nb::value_error("row: FIELDS values");
+              return check_row<float>(row.data());
+          },
+          nb::arg("row"), "Status of hd_ndiff_f32_init for one row rounded to float.");
+    bind_family_bank<double>(m, "FamilyBank", "One hd_ndiff_f64 state per channel.");
+    m.def("new_family_bank", &new_family_bank<double>, nb::arg("params"),
+          nb::rv_policy::take_ownership);
+    bind_family_bank<float>(m, "FamilyBankF32",
+                            "One hd_ndiff_f32 state per channel (float32 arrays).");
+    m.def("new_family_bank_f32", &new_family_bank<float>, nb::arg("params"),
+          nb::rv_policy::take_ownership,
+          "A bank of hd_ndiff_f32 states from float64 parameter rows (rounded to float).");
 }

@@ -23,7 +23,9 @@ Conventions shared by every entry point:
   estimate is left untouched and the output is its prediction
   ``z1 + gap * z2, z2`` (NaN before the first accepted sample);
 * computations are in float64 whatever the input dtype (float32 and integer
-  inputs are converted; outputs are float64).
+  inputs are converted; outputs are float64), unless ``dtype=np.float32`` is
+  asked: then the C core's float flavour runs the recursion in float32 and
+  the outputs are float32 (accuracy: docs/choosing.md, "float32").
 """
 
 from __future__ import annotations
@@ -76,6 +78,36 @@ _METHOD_ID = {name: i for i, name in enumerate(METHODS)}
 
 #: Longest cascade the core supports (velocity, acceleration, jerk, snap).
 MAX_STAGES: int = int(_core.CASCADE_MAX_STAGES)
+
+_F64 = np.dtype(np.float64)
+_F32 = np.dtype(np.float32)
+
+
+def _check_dtype(dtype: Any) -> np.dtype:
+    """``dtype=`` of every entry point: float64 (the default, the core's double
+    flavour) or float32 (its float flavour: the recursion runs in float32)."""
+    if dtype is None:
+        return _F64
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        raise TypeError(f"dtype must be np.float64 or np.float32 (or their names), "
+                        f"got {dtype!r}") from None
+    if dt != _F64 and dt != _F32:
+        raise ValueError(f"dtype must be float64 or float32 (the C core's two flavours), "
+                         f"got {dt}")
+    return dt
+
+
+def _check_state_dtype(state_dtype: str, dt: np.dtype) -> None:
+    if state_dtype != dt.name:
+        raise ValueError(f"state was computed in {state_dtype}, this call uses "
+                         f"dtype={dt.name} (a state carries over in its own precision)")
+
+
+def _f32_params_error(exc: ValueError) -> ValueError:
+    return ValueError(f"dtype=float32: {exc} once the parameters are rounded to float32 "
+                      "(float32 holds magnitudes from about 1.2e-38 to 3.4e38)")
 
 # The C init codes name the first bad parameter (checked in the order method,
 # h, lambda1, lambda2, mu, alpha, theta); the ranges are those of homodiff.h.
@@ -427,6 +459,10 @@ class State:
         Counters (see :class:`Diagnostics`).
     t_last : float
         Last timestamp processed by a timestamped call, NaN otherwise.
+    dtype : {'float64', 'float32'}
+        Precision of the run (``dtype=``); a state carries over only to a
+        call of the same precision (its values are exact in the fields'
+        float64).
     """
 
     kind: str
@@ -444,6 +480,7 @@ class State:
     rejected: np.ndarray
     saturated: np.ndarray
     t_last: float = math.nan
+    dtype: str = "float64"
 
     def __post_init__(self) -> None:
         if self.kind not in (_KIND_DIFF, _KIND_CASCADE):
@@ -462,6 +499,8 @@ class State:
             raise ValueError(f"state h must be in (0, inf) or NaN, got {self.h!r}")
         object.__setattr__(self, "h", hv)
         object.__setattr__(self, "t_last", _inputs.state_float("t_last", self.t_last))
+        if self.dtype not in ("float64", "float32"):
+            raise ValueError(f"state dtype must be 'float64' or 'float32', got {self.dtype!r}")
         shape = self.array_shape
         for name in _ARRAY_FIELDS:  # checked: a bad value is a ValueError naming the field
             arr = _inputs.state_array(name, getattr(self, name),
@@ -505,6 +544,8 @@ class State:
         if np.float64(self.h).tobytes() != np.float64(other.h).tobytes():
             return False
         if np.float64(self.t_last).tobytes() != np.float64(other.t_last).tobytes():
+            return False
+        if self.dtype != other.dtype:
             return False
         return all(getattr(self, n).tobytes() == getattr(other, n).tobytes()
                    for n in _ARRAY_FIELDS)
@@ -618,10 +659,27 @@ class Diagnostics:
 # the C banks (one C state per channel)
 
 
-def _new_bank(kind: str, stages: tuple[StageParams, ...], h: float, channels: int):
+_BANK_MAKERS = {(_KIND_DIFF, False): _core.new_diff_bank,
+                 (_KIND_CASCADE, False): _core.new_cascade_bank,
+                 (_KIND_DIFF, True): _core.new_diff_bank_f32,
+                 (_KIND_CASCADE, True): _core.new_cascade_bank_f32}
+
+
+def _make_bank(kind: str, dt: np.dtype, bank_args: tuple, channels: int):
+    """A bank of the flavour of ``dt`` (float32: parameters rounded to float)."""
+    if dt == _F64:
+        return _BANK_MAKERS[kind, False](*bank_args, channels)
+    try:
+        return _BANK_MAKERS[kind, True](*bank_args, channels)
+    except ValueError as exc:
+        raise _f32_params_error(exc) from None
+
+
+def _new_bank(kind: str, stages: tuple[StageParams, ...], h: float, channels: int,
+              dt: np.dtype = _F64):
     if kind == _KIND_DIFF:
-        return _core.new_diff_bank(*_with_h(stages[0]._c_args(), h), channels)
-    return _core.new_cascade_bank([s._c_args() for s in stages], h, channels)
+        return _make_bank(kind, dt, _with_h(stages[0]._c_args(), h), channels)
+    return _make_bank(kind, dt, ([s._c_args() for s in stages], h), channels)
 
 
 def _to_flat(arr: np.ndarray, kind: str, channels: int, n_stages: int, dtype) -> np.ndarray:
@@ -661,7 +719,7 @@ def _load(bank, st: State) -> None:
 
 
 def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
-          chan: tuple[int, ...], t_last: float) -> State:
+          chan: tuple[int, ...], t_last: float, dtype: str = "float64") -> State:
     K = bank.stages
     m = bank.channels * K
     reals = np.empty((4, m), dtype=np.float64)
@@ -692,12 +750,12 @@ def _dump(bank, kind: str, stages: tuple[StageParams, ...], h: float,
                          z1=r[0, ...], z2=r[1, ...], eps=r[2, ...], gap=r[3, ...],
                          started=started, steps=q[1, ...], inside_sd=q[2, ...],
                          inside_sd2=q[3, ...], rejected=q[4, ...], saturated=q[5, ...],
-                         t_last=float(t_last), _packed=(reals, counts))
+                         t_last=float(t_last), dtype=dtype, _packed=(reals, counts))
     return self
 
 
 def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
-                 chan: tuple[int, ...]) -> State | None:
+                 chan: tuple[int, ...], dt: np.dtype = _F64) -> State | None:
     if state is None:
         return None
     if not isinstance(state, State):
@@ -711,6 +769,7 @@ def _check_state(state: Any, kind: str, stages: tuple[StageParams, ...],
     if state.channel_shape != chan:
         raise ValueError(f"state has channels shaped {state.channel_shape}, "
                          f"the input has channels shaped {chan}")
+    _check_state_dtype(state.dtype, dt)
     return state
 
 
@@ -770,9 +829,10 @@ class DiffResult:
         return d
 
 
-def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, np.ndarray, int, tuple[int, ...], int]:
-    """y -> (y as an array, C-contiguous float64 (channels, n), normalized axis,
-    channel shape, n)."""
+def _as_signal(y: Any, axis: int, dt: np.dtype = _F64
+               ) -> tuple[np.ndarray, np.ndarray, int, tuple[int, ...], int]:
+    """y -> (y as an array, C-contiguous (channels, n) of dtype dt, normalized
+    axis, channel shape, n)."""
     arr = np.asarray(y)
     if axis is None:  # the default: the last axis (a pandas y: its index, _inputs.prepare)
         axis = -1
@@ -790,8 +850,8 @@ def _as_signal(y: Any, axis: int) -> tuple[np.ndarray, np.ndarray, int, tuple[in
     chan = moved.shape[:-1]
     n = moved.shape[-1]
     y2 = moved.reshape(math.prod(chan), n)  # a view when it can be (1-D: always)
-    if y2.dtype != np.float64 or not y2.flags.c_contiguous:
-        y2 = np.ascontiguousarray(y2, dtype=np.float64)
+    if y2.dtype != dt or not y2.flags.c_contiguous:
+        y2 = np.ascontiguousarray(y2, dtype=dt)
     return arr, y2, ax, chan, n
 
 
@@ -809,11 +869,12 @@ def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 def _check_out(out: Any, arr: np.ndarray, ax: int, chan: tuple[int, ...], n: int,
-               n_out: int, caller: str) -> tuple[tuple[np.ndarray, ...], list | None]:
+               n_out: int, caller: str, dt: np.dtype = _F64
+               ) -> tuple[tuple[np.ndarray, ...], list | None]:
     """Validates ``out=`` (nothing is written here) -> (the arrays, the kernel's
     (channels, n) C-contiguous views of them, or None to compute into a
     temporary and copy)."""
-    what = (f"out must be a tuple of {n_out} float64 arrays shaped like y {arr.shape} "
+    what = (f"out must be a tuple of {n_out} {dt.name} arrays shaped like y {arr.shape} "
             f"({'position, velocity' if n_out == 2 else 'position and one per derivative'})")
     if not isinstance(out, (tuple, list)):
         raise TypeError(f"{caller}(): {what}, got {type(out).__name__}")
@@ -823,7 +884,7 @@ def _check_out(out: Any, arr: np.ndarray, ax: int, chan: tuple[int, ...], n: int
     for j, o in enumerate(outs):
         if not isinstance(o, np.ndarray):
             raise TypeError(f"{caller}(): {what}; out[{j}] is a {type(o).__name__}")
-        if o.dtype != np.float64:
+        if o.dtype != dt:
             raise ValueError(f"{caller}(): {what}; out[{j}] has dtype {o.dtype}")
         if o.shape != arr.shape:
             raise ValueError(f"{caller}(): {what}; out[{j}] is shaped {o.shape}")
@@ -901,17 +962,18 @@ def _periods(t: Any, n: int, state: State | None) -> tuple[np.ndarray, float, fl
 
 
 def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
-         caller: str, out: Any = None) -> DiffResult:
+         caller: str, out: Any = None, dtype: Any = None) -> DiffResult:
+    dtp = _check_dtype(dtype)
     if h is None and t is None and not _inputs._is_pandas(y):
         raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
     if h is not None and t is not None:
         raise TypeError(f"{caller}() takes either h or t, not both")
     y, t, axis, wrap = _inputs.prepare(y, h, t, axis, out, caller)  # masks, pandas
-    arr, y2, ax, chan, n = _as_signal(y, axis)
+    arr, y2, ax, chan, n = _as_signal(y, axis, dtp)
     if t is None:
         # setup(h): (h checked, stages, bank arguments); cached per parameter set
         hv, stages, bank_args = setup(h)
-        st = _check_state(state, kind, stages, chan)
+        st = _check_state(state, kind, stages, chan, dtp)
         dt = None
         t_last = (st.t_last if n == 0 else math.nan) if st is not None else math.nan
         stamp = _inputs.stamp_of(st) if n == 0 else None
@@ -919,12 +981,13 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
         st0 = state if isinstance(state, State) else None
         dt, h_state, hv, t_last, stamp = _periods(t, n, st0)
         hv, stages, bank_args = setup(hv)
-        st = _check_state(state, kind, stages, chan)
+        st = _check_state(state, kind, stages, chan, dtp)
+        if dtp != _F64:  # the periods in the flavour's precision (as h is)
+            dt = dt.astype(dtp)
     C = y2.shape[0]
     if out is not None:  # checked before anything runs: an error writes nothing
-        outs, views = _check_out(out, arr, ax, chan, n, len(stages) + 1, caller)
-    bank = (_core.new_diff_bank if kind == _KIND_DIFF else _core.new_cascade_bank)(
-        *bank_args, C)
+        outs, views = _check_out(out, arr, ax, chan, n, len(stages) + 1, caller, dtp)
+    bank = _make_bank(kind, dtp, bank_args, C)
     if st is not None:
         _load(bank, st)
     if out is not None and views is not None:
@@ -935,7 +998,7 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
             bank.process_dt_into(y2, dt, views)
         derivs = outs
     else:
-        buf = np.empty((bank.outputs, C, n), dtype=np.float64)
+        buf = np.empty((bank.outputs, C, n), dtype=dtp)
         if dt is None:
             bank.process(y2, buf)
         else:
@@ -951,7 +1014,8 @@ def _run(y: Any, h: Any, t: Any, axis: int, state: Any, kind: str, setup,
             for o, b in zip(outs, buf):
                 np.copyto(o, b)
             derivs = outs
-    new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last)
+    new_state = _dump(bank, kind, stages, hv if t is None else h_state, chan, t_last,
+                      dtp.name)
     _inputs.keep_stamp(new_state, stamp)
     res = object.__new__(DiffResult)  # frozen dataclass: fields set once, here
     res.__dict__.update(position=derivs[0], velocity=derivs[1],
@@ -968,7 +1032,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
                   out: tuple[np.ndarray, ...] | None = None, order: int = 1,
                   gains: Any = None, L: float | None = None, omega: float | None = None,
                   amplitude: float | None = None, flags: bool = True, n_filter: int = 0,
-                  r: float | None = None) -> DiffResult:
+                  r: float | None = None, dtype: Any = np.float64) -> DiffResult:
     r"""Derivatives of sampled signals by a discretized differentiator.
 
     Two families of methods share this entry point:
@@ -1079,6 +1143,14 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         strided view), the result is computed into a temporary and copied:
         still correct, but slower than not passing ``out``. A bad ``out``
         raises before anything is computed and writes nothing.
+    dtype : np.float64 or np.float32, optional
+        Precision of the computation and of the outputs, default float64.
+        ``np.float32`` (or ``"float32"``) runs the C core's float flavour:
+        ``y`` (and the periods) are rounded to float32, every step is
+        computed in float32, the outputs (and ``out=``) are float32, and the
+        state carries over in float32 (chunked equals one pass, bitwise).
+        Half the memory traffic; the accuracy it costs: docs/choosing.md
+        ("float32"). The parameters are checked as given, then rounded.
 
     Returns
     -------
@@ -1151,7 +1223,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
                               n_filter=n_filter, r=r)
         from .family.batch import run as _family_run
 
-        return _family_run(y, h, t, axis, state, fp, out)
+        return _family_run(y, h, t, axis, state, fp, out, dtype=dtype)
     for name, v, default in (("order", order, 1), ("gains", gains, None), ("L", L, None),
                              ("omega", omega, None), ("amplitude", amplitude, None),
                              ("flags", flags, True), ("n_filter", n_filter, 0),
@@ -1175,7 +1247,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
     def setup(hv: Any) -> tuple:
         return _diff_setup(method, lambda1, lambda2, alpha, mu, theta, hv)
 
-    res = _run(y, h, t, axis, state, _KIND_DIFF, setup, "differentiate", out)
+    res = _run(y, h, t, axis, state, _KIND_DIFF, setup, "differentiate", out, dtype)
     if tuned is not None:
         res.__dict__["tuning"] = tuned
     return res
@@ -1183,7 +1255,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
 
 def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
             axis: int | None = None, state: State | None = None,
-            out: tuple[np.ndarray, ...] | None = None) -> DiffResult:
+            out: tuple[np.ndarray, ...] | None = None, dtype: Any = np.float64) -> DiffResult:
     """Higher derivatives by a cascade of second-order differentiators.
 
     Stages may also be family methods of any order (``dict(method="taylor",
@@ -1209,6 +1281,9 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
         (float64, shaped like ``y``, writeable, no overlap; returned in the
         result; a layout other than the kernel's is computed into a
         temporary and copied).
+    dtype : np.float64 or np.float32, optional
+        As in :func:`differentiate`: float32 runs every stage in the core's
+        float flavour and returns float32 arrays.
     stages : list of dict
         1 to 4 stages, each a dict with ``method`` (default ``'sihd2'``) and the
         parameters it uses (``lambda1, lambda2, alpha, mu, theta``, as in
@@ -1248,12 +1323,12 @@ def cascade(y: Any, h: float | None = None, *, t: Any = None, stages: Any,
     if _fcascade.is_mixed(stages):  # family stages of any order (family/cascade.py)
         if out is not None:
             raise ValueError("out= is not supported by a cascade with family stages")
-        return _fcascade.run(y, h, t, axis, state, stages)
+        return _fcascade.run(y, h, t, axis, state, stages, dtype=dtype)
 
     def setup(hv: Any) -> tuple:
         return _cascade_setup(stages, hv, "cascade")
 
-    return _run(y, h, t, axis, state, _KIND_CASCADE, setup, "cascade", out)
+    return _run(y, h, t, axis, state, _KIND_CASCADE, setup, "cascade", out, dtype)
 
 
 # --------------------------------------------------------------------------
@@ -1300,7 +1375,9 @@ class _Streaming:
     _kind = _KIND_DIFF
 
     def _setup(self, h: Any, stages: tuple[StageParams, ...] | None, channels: Any,
-               state: Any, stage_args: dict | None = None) -> None:
+               state: Any, stage_args: dict | None = None, dtype: Any = None) -> None:
+        self._dtype = _check_dtype(dtype)
+        self._f32 = self._dtype == _F32
         hv = _check_h(h)
         if stages is None:
             stages = (_make_stage(h=hv, caller=type(self).__name__, **stage_args),)
@@ -1310,9 +1387,9 @@ class _Streaming:
         self._scalar = shape is None
         self._chan: tuple[int, ...] = () if shape is None else shape
         self._C = math.prod(self._chan)
-        self._bank = _new_bank(self._kind, stages, hv, self._C)
+        self._bank = _new_bank(self._kind, stages, hv, self._C, self._dtype)
         self._t_last = math.nan
-        self._out = np.empty((self._bank.outputs, self._C), dtype=np.float64)
+        self._out = np.empty((self._bank.outputs, self._C), dtype=self._dtype)
         self._out_shape = (self._bank.outputs,) + self._chan
         if state is not None:
             self.state = state
@@ -1324,7 +1401,8 @@ class _Streaming:
 
     @classmethod
     def from_data(cls, y: Any, h: float | None = None, *, t: Any = None, axis: int = -1,
-                  channels: Any = None, state: "State | None" = None, **options: Any):
+                  channels: Any = None, state: "State | None" = None,
+                  dtype: Any = np.float64, **options: Any):
         """A streaming differentiator with gains tuned on recorded data ``y``.
 
         The default of :func:`differentiate` without gains
@@ -1334,14 +1412,15 @@ class _Streaming:
         stream (with ``t`` only: the median period of ``t``). A ``y`` with
         channels gives one joint set and, unless ``channels`` is given, an
         object with those channels. The choice is in ``obj.tuning``. ``BD``
-        has no gains: it is built as is.
+        has no gains: it is built as is. ``dtype`` is the object's (the
+        tuning itself runs in float64).
         """
         method = getattr(cls, "_method", "")
         if cls._kind != _KIND_DIFF:
             raise TypeError(f"{cls.__name__}.from_data: tune each stage with homodiff.tune")
         if not method or not _info(method)[0]:
             return cls(h=h if h is not None else float(np.median(np.diff(np.asarray(t)))),
-                       channels=channels, state=state)
+                       channels=channels, state=state, dtype=dtype)
         if channels is None and np.ndim(y) > 1:  # one joint set for y's channels
             shape = np.shape(y)
             channels = shape[:normalize_axis_index(axis, len(shape))] + \
@@ -1351,7 +1430,7 @@ class _Streaming:
         if not _info(method)[1]:
             p.pop("theta", None)
         hv = h if h is not None else tuned.info["h"]
-        obj = cls(h=hv, channels=channels, state=state, **p)
+        obj = cls(h=hv, channels=channels, state=state, dtype=dtype, **p)
         obj.tuning = tuned
         return obj
 
@@ -1370,6 +1449,11 @@ class _Streaming:
         """Validated parameters (one per stage)."""
         return self._stages
 
+    @property
+    def dtype(self) -> np.dtype:
+        """Precision of the recursion and of the estimates (``dtype=``)."""
+        return self._dtype
+
     def reset(self) -> None:
         """Back to the fresh state (not started, counters cleared)."""
         self._bank.reset()
@@ -1378,11 +1462,12 @@ class _Streaming:
     @property
     def state(self) -> State:
         """A copy of the current state (the same type as ``result.state``)."""
-        return _dump(self._bank, self._kind, self._stages, self._h, self._chan, self._t_last)
+        return _dump(self._bank, self._kind, self._stages, self._h, self._chan, self._t_last,
+                     self._dtype.name)
 
     @state.setter
     def state(self, st: State) -> None:
-        st = _check_state(st, self._kind, self._stages, self._chan)
+        st = _check_state(st, self._kind, self._stages, self._chan, self._dtype)
         if st is None:
             raise TypeError("state must be a homodiff State, got None (use reset())")
         _load(self._bank, st)  # atomic: raises before changing anything
@@ -1410,7 +1495,8 @@ class _Streaming:
         -------
         Estimate or CascadeEstimate
             Floats for a scalar object, arrays shaped like ``channels`` else
-            (new arrays on every call).
+            (new arrays on every call); with ``dtype=np.float32``,
+            ``np.float32`` scalars and float32 arrays.
 
         Notes
         -----
@@ -1419,7 +1505,7 @@ class _Streaming:
         computed for another thread's sample). The order in which the
         threads' samples enter the one recursion is theirs to arrange.
         """
-        if dt is None and type(y) is float and self._scalar:  # fast path
+        if dt is None and type(y) is float and self._scalar and not self._f32:  # fast path
             self._t_last = math.nan
             vals = self._bank.step1(y)
             return _tuple_new(Estimate, vals) if self._kind is _KIND_DIFF else self._pack1(vals)
@@ -1431,7 +1517,8 @@ class _Streaming:
                 raise ValueError(f"dt must be in (0, inf), got {dt!r}")
         if self._scalar:
             if type(y) is float:
-                return self._pack(self._bank.step1_dt(y, dtv))
+                return self._pack(self._bank.step1(y) if dt is None
+                                  else self._bank.step1_dt(y, dtv))
             if isinstance(y, (bool, np.bool_)) or not isinstance(y, (numbers.Real, np.ndarray)):
                 raise TypeError(f"y must be a real number for a scalar "
                                 f"{type(self).__name__}, got {y!r}")
@@ -1447,12 +1534,12 @@ class _Streaming:
         if arr.shape != self._chan:
             raise ValueError(f"y must be shaped {self._chan} (channels), got {arr.shape}")
         yv = arr if arr.ndim == 1 else arr.reshape(self._C)
-        if yv.dtype != np.float64 or not yv.flags.c_contiguous:
-            yv = np.ascontiguousarray(yv, dtype=np.float64)
+        if yv.dtype != self._dtype or not yv.flags.c_contiguous:
+            yv = np.ascontiguousarray(yv, dtype=self._dtype)
         # a buffer of this call's own (a shared one could hand this thread's
         # estimate to another thread updating the same object), split into
         # arrays shaped like the channels
-        out = np.empty(self._out.shape, dtype=np.float64)
+        out = np.empty(self._out.shape, dtype=self._dtype)
         if dt is None:
             self._bank.step(yv, out)
         else:
@@ -1462,6 +1549,8 @@ class _Streaming:
 
     def _pack(self, vals: tuple):
         self._t_last = math.nan
+        if self._f32 and self._scalar:  # the float flavour's values, exact in float32
+            vals = tuple(np.float32(v) for v in vals)
         return self._pack1(vals)
 
     def _pack1(self, vals: tuple):
@@ -1502,10 +1591,10 @@ class BD(_Streaming):
     """
 
     def __init__(self, h: float, *, channels: Any = None, state: State | None = None,
-                 **unread: Any):
+                 dtype: Any = np.float64, **unread: Any):
         self._setup(h, None, channels, state, {**dict(method="bd", lambda1=None, lambda2=None,
                                                       alpha=None, mu=None, theta=None),
-                                               **_stream_unread("BD", unread)})
+                                               **_stream_unread("BD", unread)}, dtype)
 
 
 class _GainsNoTheta(_Streaming):
@@ -1513,10 +1602,10 @@ class _GainsNoTheta(_Streaming):
 
     def __init__(self, h: float, *, lambda1: float, lambda2: float, alpha: float,
                  mu: float = 1.0, channels: Any = None, state: State | None = None,
-                 theta: None = None):
+                 theta: None = None, dtype: Any = np.float64):
         self._setup(h, None, channels, state, dict(method=self._method, lambda1=lambda1,
                                                    lambda2=lambda2, alpha=alpha, mu=mu,
-                                                   theta=theta))
+                                                   theta=theta), dtype)
 
 
 class _GainsTheta(_Streaming):
@@ -1524,10 +1613,10 @@ class _GainsTheta(_Streaming):
 
     def __init__(self, h: float, *, lambda1: float, lambda2: float, alpha: float,
                  mu: float = 1.0, theta: float = 0.0, channels: Any = None,
-                 state: State | None = None):
+                 state: State | None = None, dtype: Any = np.float64):
         self._setup(h, None, channels, state, dict(method=self._method, lambda1=lambda1,
                                                    lambda2=lambda2, alpha=alpha, mu=mu,
-                                                   theta=theta))
+                                                   theta=theta), dtype)
 
 
 _STREAM_PARAMS = """
@@ -1548,6 +1637,9 @@ _STREAM_PARAMS = """
         None: ``update`` takes and returns floats; else arrays of this shape.
     state : State, optional
         Start from a saved state (batch or streaming).
+    dtype : np.float64 or np.float32, optional
+        Precision of the recursion and the estimates (as in
+        :func:`differentiate`), default float64.
 """
 _THETA_DOC = """
     theta : float
@@ -1660,6 +1752,8 @@ class Cascade(_Streaming):
         None: ``update`` takes and returns floats; else arrays of this shape.
     state : State, optional
         Start from a saved cascade state.
+    dtype : np.float64 or np.float32, optional
+        Precision of the recursion and the estimates, default float64.
 
     Examples
     --------
@@ -1675,9 +1769,10 @@ class Cascade(_Streaming):
     _kind = _KIND_CASCADE
 
     def __init__(self, h: float, *, stages: Any, channels: Any = None,
-                 state: State | None = None):
+                 state: State | None = None, dtype: Any = np.float64):
         hv = _check_h(h)
-        self._setup(hv, _stages_from_dicts(stages, hv, "Cascade"), channels, state)
+        self._setup(hv, _stages_from_dicts(stages, hv, "Cascade"), channels, state,
+                    dtype=dtype)
 
     def _pack1(self, vals: tuple):
         vals = tuple(vals)

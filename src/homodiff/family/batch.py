@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core, _inputs
-from ..differentiators import DiffResult, _as_signal, _check_out, _periods
+from ..differentiators import (DiffResult, _as_signal, _check_dtype, _check_out,
+                               _check_state_dtype, _f32_params_error, _periods)
 from .params import FIELDS, FamilyParams
 from .state import FamilyState, pack, unpack
 
@@ -19,7 +20,8 @@ from .state import FamilyState, pack, unpack
 DEFAULT_THREADS = max(1, min(8, os.cpu_count() or 1))
 
 
-def _check_state(state: Any, params: FamilyParams, chan: tuple[int, ...]) -> FamilyState | None:
+def _check_state(state: Any, params: FamilyParams, chan: tuple[int, ...],
+                 dt: np.dtype) -> FamilyState | None:
     if state is None:
         return None
     if not isinstance(state, FamilyState):
@@ -31,18 +33,31 @@ def _check_state(state: Any, params: FamilyParams, chan: tuple[int, ...]) -> Fam
     if state.channels != chan:
         raise ValueError(f"state holds channels shaped {state.channels}; the input has "
                          f"channels shaped {chan}")
+    _check_state_dtype(state.dtype, dt)
     return state
 
 
+def new_bank(rows: np.ndarray, dt: np.dtype):
+    """A FamilyBank of the flavour of ``dt`` (float32: rows rounded to float)."""
+    if dt == np.float64:
+        return _core.new_family_bank(rows)
+    try:
+        return _core.new_family_bank_f32(rows)
+    except ValueError as exc:
+        raise _f32_params_error(exc) from None
+
+
 def run(y: Any, h: Any, t: Any, axis: int, state: Any, params: FamilyParams,
-        out: Any = None, caller: str = "differentiate") -> DiffResult:
-    """One pass of the family differentiator ``params`` over ``y``."""
+        out: Any = None, caller: str = "differentiate", dtype: Any = None) -> DiffResult:
+    """One pass of the family differentiator ``params`` over ``y`` (in the
+    core's double or float flavour: ``dtype``)."""
+    dtp = _check_dtype(dtype)
     if h is None and t is None:
         raise TypeError(f"{caller}() needs the sampling period h or the timestamps t")
     if h is not None and t is not None:
         raise TypeError(f"{caller}() takes either h or t, not both")
     y, t, axis, wrap = _inputs.prepare(y, h, t, axis, out, caller)  # masks, pandas, units
-    arr, y2, ax, chan, n = _as_signal(y, axis)
+    arr, y2, ax, chan, n = _as_signal(y, axis, dtp)
     st = state if isinstance(state, FamilyState) else None
     stamp = None
     if t is None:
@@ -56,15 +71,16 @@ def run(y: Any, h: Any, t: Any, axis: int, state: Any, params: FamilyParams,
         t_last = (st.t_last if n == 0 else math.nan) if st is not None else math.nan
     else:
         dt, h_state, hv, t_last, stamp = _periods(t, n, st)
-    st = _check_state(state, params, chan)
+        dt = dt.astype(dtp, copy=False)  # the periods in the flavour's precision
+    st = _check_state(state, params, chan, dtp)
     K = params.order + 1
     C = y2.shape[0]
     if out is not None:
-        outs, views = _check_out(out, arr, ax, chan, n, K, caller)
-    bank = _core.new_family_bank(params.row(hv)[None, :].repeat(C, axis=0))
+        outs, views = _check_out(out, arr, ax, chan, n, K, caller, dtp)
+    bank = new_bank(params.row(hv)[None, :].repeat(C, axis=0), dtp)
     if st is not None:
         bank.load(*pack(st))
-    buf = np.empty((K, C, n), dtype=np.float64)
+    buf = np.empty((K, C, n), dtype=dtp)
     if dt is None:
         bank.process(y2, buf)
     else:
@@ -81,7 +97,7 @@ def run(y: Any, h: Any, t: Any, axis: int, state: Any, params: FamilyParams,
     reals = np.empty((C, int(_core.FAMILY_REALS)))
     counts = np.empty((C, int(_core.FAMILY_COUNTS)), dtype=np.uint64)
     bank.dump(reals, counts)
-    new_state = unpack(reals, counts, params, chan, h_state, t_last)
+    new_state = unpack(reals, counts, params, chan, h_state, t_last, dtp.name)
     if stamp is None and t is None and st is not None and n == 0:
         stamp = _inputs.stamp_of(st)
     _inputs.keep_stamp(new_state, stamp)

@@ -65,7 +65,8 @@ class CascadeResult:
         return tuple(r.diagnostics for r in self.stage_results)
 
 
-def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any) -> CascadeResult:
+def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any,
+        dtype: Any = None) -> CascadeResult:
     from ..differentiators import differentiate
 
     if not isinstance(stages, (list, tuple)) or not 1 <= len(stages) <= 8:
@@ -74,8 +75,9 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any) -> CascadeRe
         if not isinstance(s, dict):
             raise TypeError(f"stages[{i}] must be a dict of differentiate() parameters, "
                             f"got {type(s).__name__}")
-        if any(k in s for k in ("y", "h", "t", "axis", "state", "out")):
-            raise ValueError(f"stages[{i}]: y, h, t, axis, state and out belong to the call")
+        if any(k in s for k in ("y", "h", "t", "axis", "state", "out", "dtype")):
+            raise ValueError(f"stages[{i}]: y, h, t, axis, state, out and dtype belong to the "
+                             "call")
     if state is not None and (not isinstance(state, CascadeState)
                               or len(state.stages) != len(stages)):
         raise ValueError(f"state must be the CascadeState of a previous call with the same "
@@ -92,7 +94,8 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any) -> CascadeRe
         kw.setdefault("method", "sihd2")
         try:
             r = differentiate(inp, h, t=t, axis=ax,
-                              state=None if state is None else state.stages[i], **kw)
+                              state=None if state is None else state.stages[i], dtype=dtype,
+                              **kw)
         except (TypeError, ValueError) as exc:
             raise type(exc)(f"stages[{i}]: {exc}") from None
         results.append(r)

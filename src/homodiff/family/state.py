@@ -33,7 +33,10 @@ class FamilyState:
     ``steps``, ``rejected``, ``saturated`` and ``inside``
     (``channels + (order + 1,)``, steps inside projectors 1 ... q at once).
     ``h`` is the nominal period of the pass (NaN with timestamps) and
-    ``t_last`` its last timestamp (NaN without). Arrays are read-only.
+    ``t_last`` its last timestamp (NaN without). ``dtype`` is the precision
+    of the pass ('float64' or 'float32', ``dtype=``; the values are exact in
+    the float64 fields); a state carries over to a pass of the same
+    precision only. Arrays are read-only.
     """
 
     params: FamilyParams
@@ -48,6 +51,7 @@ class FamilyState:
     rejected: np.ndarray
     saturated: np.ndarray
     inside: np.ndarray
+    dtype: str = "float64"
     _packed: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -56,6 +60,8 @@ class FamilyState:
             raise TypeError(f"state: params must be FamilyParams, got {type(p).__name__}")
         ch = tuple(int(c) for c in self.channels)
         object.__setattr__(self, "channels", ch)
+        if self.dtype not in ("float64", "float32"):
+            raise ValueError(f"state: dtype must be 'float64' or 'float32', got {self.dtype!r}")
         want = {"z": ch + (p.order + 1,), "w": ch + (p.n_filter,), "gap": ch,
                 "started": ch, "steps": ch, "rejected": ch, "saturated": ch,
                 "inside": ch + (p.order + 1,)}
@@ -96,7 +102,7 @@ class FamilyState:
             return NotImplemented
         same_f = lambda a, b: (a == b) or (math.isnan(a) and math.isnan(b))  # noqa: E731
         return (self.params == other.params and self.channels == other.channels
-                and same_f(self.h, other.h) and same_f(self.t_last, other.t_last)
+                and self.dtype == other.dtype and same_f(self.h, other.h) and same_f(self.t_last, other.t_last)
                 and all(np.array_equal(getattr(self, k), getattr(other, k))
                         for k in ("z", "w", "gap", "started", "steps", "rejected",
                                   "saturated", "inside")))
@@ -169,12 +175,13 @@ def pack(st: FamilyState) -> tuple[np.ndarray, np.ndarray]:
 
 
 def unpack(reals: np.ndarray, counts: np.ndarray, params: FamilyParams,
-           channels: tuple[int, ...], h: float, t_last: float) -> FamilyState:
+           channels: tuple[int, ...], h: float, t_last: float,
+           dtype: str = "float64") -> FamilyState:
     n1 = params.order + 1
     nf = params.n_filter
     ch = tuple(channels)
     return FamilyState(
-        params=params, channels=ch, h=h, t_last=t_last,
+        params=params, channels=ch, h=h, t_last=t_last, dtype=dtype,
         z=reals[:, :n1].reshape(ch + (n1,)),
         w=reals[:, MAX_STATES:MAX_STATES + nf].reshape(ch + (nf,)),
         gap=reals[:, 2 * MAX_STATES].reshape(ch),

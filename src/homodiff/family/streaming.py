@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from ..differentiators import _check_dtype, _check_state_dtype
+from .batch import new_bank
 from .params import FamilyParams, resolve
 from .state import FamilyState, pack, unpack
 
@@ -25,6 +27,7 @@ class Differentiator:
     array shaped ``(order + 1,) + channels``. ``update(y, dt=...)`` gives the
     sample's own period (irregular sampling). Safe to share between threads:
     each update is atomic (a lock), so no thread sees another's estimate.
+    ``dtype=np.float32`` runs the core's float flavour (float32 estimates).
 
     >>> import numpy as np, homodiff
     >>> d = homodiff.Differentiator(method="taylor", order=2, h=0.01, L=1.0)
@@ -35,7 +38,9 @@ class Differentiator:
     """
 
     def __init__(self, method: str = "sihd", *, h: float, order: int = 1,
-                 channels: Any = None, state: FamilyState | None = None, **params: Any):
+                 channels: Any = None, state: FamilyState | None = None,
+                 dtype: Any = np.float64, **params: Any):
+        self._dtype = _check_dtype(dtype)
         if isinstance(h, (bool, np.bool_)) or not isinstance(h, (int, float, np.number)):
             raise TypeError(f"h must be a real number in (0, inf), got {h!r}")
         if not (float(h) > 0 and math.isfinite(float(h))):
@@ -50,8 +55,8 @@ class Differentiator:
                 raise ValueError(f"channels must be positive, got {channels!r}")
         self._channels = ch
         C = math.prod(ch)
-        self._bank = _core.new_family_bank(self._params.row(self._h)[None, :].repeat(C, 0))
-        self._out = np.empty((self._bank.rows, C))
+        self._bank = new_bank(self._params.row(self._h)[None, :].repeat(C, 0), self._dtype)
+        self._out = np.empty((self._bank.rows, C), dtype=self._dtype)
         self._lock = threading.Lock()
         if state is not None:
             self.state = state
@@ -74,6 +79,11 @@ class Differentiator:
     def order(self) -> int:
         return self._params.order
 
+    @property
+    def dtype(self) -> np.dtype:
+        """Precision of the recursion and the estimates (``dtype=``)."""
+        return self._dtype
+
     def reset(self) -> None:
         """Back to the fresh state (not started, counters cleared)."""
         with self._lock:
@@ -86,7 +96,8 @@ class Differentiator:
         counts = np.empty((C, int(_core.FAMILY_COUNTS)), dtype=np.uint64)
         with self._lock:
             self._bank.dump(reals, counts)
-        return unpack(reals, counts, self._params, self._channels, self._h, math.nan)
+        return unpack(reals, counts, self._params, self._channels, self._h, math.nan,
+                      self._dtype.name)
 
     @state.setter
     def state(self, st: FamilyState) -> None:
@@ -94,6 +105,7 @@ class Differentiator:
             raise TypeError(f"state must be a FamilyState, got {type(st).__name__}")
         if st.params != self._params or st.channels != self._channels:
             raise ValueError("state: parameters or channels differ from this differentiator's")
+        _check_state_dtype(st.dtype, self._dtype)
         with self._lock:
             self._bank.load(*pack(st))
 
@@ -104,7 +116,7 @@ class Differentiator:
     def update(self, y: Any, dt: float | None = None) -> np.ndarray:
         """One sample (scalar or shaped ``channels``) -> z_0 ... z_n."""
         C = math.prod(self._channels)
-        yv = np.asarray(y, dtype=np.float64)
+        yv = np.asarray(y, dtype=self._dtype)
         if yv.shape != self._channels:
             raise ValueError(f"y must be shaped {self._channels} (the channels), got "
                              f"{yv.shape}")

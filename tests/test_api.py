@@ -13,6 +13,7 @@ import pytest
 import homodiff  # plain import: a missing extension fails collection (not a skip)
 
 from api_common import GAINS, H, same, signal  # noqa: E402  (tests/api_common.py)
+import reference_impl  # noqa: E402  (tests/reference_impl.py: the plain-Python transcription)
 
 CLASSES = {
     "bd": "BD", "e2d": "E2D", "implicit": "Implicit", "sides": "SIDES", "sidl": "SIDL",
@@ -92,12 +93,22 @@ def test_multichannel_equals_per_channel(method):
             assert same(r.state.z2[i, j], rc.state.z2)
 
 
+# The core's contract with the plain-Python transcription (issue 2;
+# test_transcription.REL_TOL): |got - ref| <= TRANSCRIPTION_REL_TOL * max(1, |ref|).
+TRANSCRIPTION_REL_TOL = 1e-12
+
+
 @pytest.mark.parametrize("method", ALL)
 def test_float32_and_int_inputs_computed_in_float64(method):
+    # float32 input, default dtype: computed in float64 from the exact widening
+    # of each float32 sample, checked against another path, the plain-Python
+    # transcription fed those values as Python floats (issue 17)
     y32 = signal(200).astype(np.float32)
     a = run(method, y32, h=H)
-    b = run(method, y32.astype(np.float64), h=H)
-    assert a.velocity.dtype == np.float64 and same(a.velocity, b.velocity)
+    assert a.velocity.dtype == np.float64 and a.position.dtype == np.float64
+    z1, z2 = reference_impl.run(method, dict(GAINS[method], h=H), [float(v) for v in y32])
+    for got, want in ((a.position, np.array(z1)), (a.velocity, np.array(z2))):
+        assert np.all(np.abs(got - want) <= TRANSCRIPTION_REL_TOL * np.maximum(1, np.abs(want)))
     yi = np.arange(100, dtype=np.int32) * 3
     c = run(method, yi, h=H)
     d = run(method, yi.astype(np.float64), h=H)

@@ -134,11 +134,23 @@ def test_out_list_and_empty_and_dtype_conversion():
     ref = homodiff.differentiate(y, H, method="bd")
     res = homodiff.differentiate(y, H, method="bd", out=outs)
     assert res.velocity is outs[1] and same(outs[1], ref.velocity)
-    # float32 input, float64 outputs (as the allocating call)
+    # float32 input, float64 outputs (as the allocating call), equal to another
+    # path: the streaming object fed the exact float64 values of the samples
     y32 = y.astype(np.float32)
     ref = homodiff.differentiate(y32, H, **GAINS["sihd2"])
     outs = bufs(y.shape)
     check_result(homodiff.differentiate(y32, H, **GAINS["sihd2"], out=outs), ref, outs)
+    obj = homodiff.SIHD2(H, **GAINS["sihd2"])
+    est = np.array([obj.update(float(v)) for v in y32]).T
+    assert same(outs[0], est[0]) and same(outs[1], est[1])
+    # dtype=float32: float32 outputs, the float flavour of the kernel, bitwise
+    # equal to its allocating call; float64 arrays are then refused
+    ref32 = homodiff.differentiate(y, H, **GAINS["sihd2"], dtype=np.float32)
+    outs32 = tuple(np.full(y.shape, SENTINEL, dtype=np.float32) for _ in range(2))
+    check_result(homodiff.differentiate(y, H, **GAINS["sihd2"], out=outs32, dtype=np.float32),
+                 ref32, outs32)
+    with pytest.raises(ValueError, match="2 float32 arrays.*out.0. has dtype float64"):
+        homodiff.differentiate(y, H, **GAINS["sihd2"], out=bufs(y.shape), dtype=np.float32)
     # no samples: nothing to write, state kept
     st = homodiff.differentiate(y, H, **GAINS["sihd2"]).state
     e = (np.empty(0), np.empty(0))

@@ -191,8 +191,20 @@ def test_cascade_chunked_and_streaming(stages, y, h, data):
 @SETTINGS
 @given(stg=stage(), y=signals(max_len=30), h=periods)
 def test_float32_input_equals_its_float64(stg, y, h):
+    # float32 input, default dtype: the float64 computation of the widened
+    # samples, checked against another path (issue 17): a streaming object
+    # per channel fed the samples as Python floats
     y32 = y.astype(np.float32)
-    assert same(diff(y32, stg, h=h).velocity, diff(y32.astype(np.float64), stg, h=h).velocity)
+    got = diff(y32, stg, h=h).velocity
+    assert got.dtype == np.float64
+    kw = {k: v for k, v in stg.items() if k != "method"}
+    if stg["method"] not in ("sidp", "sidmp", "sihd1", "sihd2"):
+        kw.pop("theta", None)
+    cls = getattr(homodiff, CLASSES[stg["method"]])
+    for c in range(y32.shape[0]):
+        obj = cls(h=h, **kw)
+        want = [obj.update(float(v)).velocity for v in y32[c]]
+        assert same(got[c], np.array(want, dtype=np.float64))
 
 
 # ---------------------------------------------------------------- validation

@@ -162,7 +162,9 @@ def test_streaming_equals_batch_in_float32(method):
     cls = getattr(homodiff, CLASSES[method])
     scalar = cls(H, **kw, dtype=np.float32)
     est = [scalar.update(float(v)) for v in y[1]]
-    assert all(type(e.velocity) is np.float32 for e in est)
+    # Python floats holding the float32 results exactly
+    assert all(type(e.velocity) is float and float(np.float32(e.velocity)) == e.velocity
+               or e.velocity != e.velocity for e in est)
     assert same(np.array([e.velocity for e in est], dtype=np.float32), r.velocity[1])
     multi = cls(H, **kw, channels=2, dtype=np.float32)
     est = np.stack([multi.update(y[:, k]).velocity for k in range(y.shape[-1])], axis=-1)

@@ -1377,7 +1377,6 @@ class _Streaming:
     def _setup(self, h: Any, stages: tuple[StageParams, ...] | None, channels: Any,
                state: Any, stage_args: dict | None = None, dtype: Any = None) -> None:
         self._dtype = _check_dtype(dtype)
-        self._f32 = self._dtype == _F32
         hv = _check_h(h)
         if stages is None:
             stages = (_make_stage(h=hv, caller=type(self).__name__, **stage_args),)
@@ -1495,8 +1494,10 @@ class _Streaming:
         -------
         Estimate or CascadeEstimate
             Floats for a scalar object, arrays shaped like ``channels`` else
-            (new arrays on every call); with ``dtype=np.float32``,
-            ``np.float32`` scalars and float32 arrays.
+            (new arrays on every call); with ``dtype=np.float32``, float32
+            arrays, and for a scalar object Python floats that hold the
+            float32 results exactly (a numpy scalar would cost several times
+            the step).
 
         Notes
         -----
@@ -1505,7 +1506,7 @@ class _Streaming:
         computed for another thread's sample). The order in which the
         threads' samples enter the one recursion is theirs to arrange.
         """
-        if dt is None and type(y) is float and self._scalar and not self._f32:  # fast path
+        if dt is None and type(y) is float and self._scalar:  # fast path
             self._t_last = math.nan
             vals = self._bank.step1(y)
             return _tuple_new(Estimate, vals) if self._kind is _KIND_DIFF else self._pack1(vals)
@@ -1549,8 +1550,6 @@ class _Streaming:
 
     def _pack(self, vals: tuple):
         self._t_last = math.nan
-        if self._f32 and self._scalar:  # the float flavour's values, exact in float32
-            vals = tuple(np.float32(v) for v in vals)
         return self._pack1(vals)
 
     def _pack1(self, vals: tuple):

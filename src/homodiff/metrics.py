@@ -38,6 +38,7 @@ import numbers
 
 import numpy as np
 
+from . import _dsp
 from ._checks import as_signal, normalize_axis
 
 __all__ = ["sse", "rmse", "max_error", "noise_std", "best_lag",
@@ -326,8 +327,7 @@ def best_lag(est, ref, *, h=None, max_lag=None, axis=-1, subsample=False):
 
     For each lag ``L`` with ``|L| ≤ max_lag`` the Pearson correlation of the
     overlapping pairs ``(est_k, ref_{k−L})`` is computed (cross-products by
-    FFT, :func:`scipy.signal.fftconvolve` over channels, lags by
-    :func:`scipy.signal.correlation_lags`; segment means and energies by
+    FFT (``homodiff._dsp.fftconvolve``) over channels; segment means and energies by
     cumulative sums). Normalising by each lag's own overlap removes the bias
     of the raw cross-correlation towards lag 0. The lag of the largest
     (positive) correlation is returned: positive means ``est`` lags behind
@@ -402,11 +402,10 @@ def best_lag(est, ref, *, h=None, max_lag=None, axis=-1, subsample=False):
     y = r.reshape(-1, n)
     x = x - x.mean(axis=-1, keepdims=True)         # global centring: less cancellation below
     y = y - y.mean(axis=-1, keepdims=True)
-    import scipy.signal  # lazy: importing scipy.signal costs ~1 s at start-up
-    lags_all = scipy.signal.correlation_lags(n, n, mode="full")
+    lags_all = _dsp.correlation_lags(n, n)
     sel = np.abs(lags_all) <= L
     lags = lags_all[sel]
-    sxy = scipy.signal.fftconvolve(x, y[:, ::-1], mode="full", axes=-1)[:, sel]
+    sxy = _dsp.fftconvolve(x, y[:, ::-1])[:, sel]
     # Overlap of lag l: est[a:b] with ref[a−l:b−l]; sums by cumulative sums.
     a = np.maximum(lags, 0)
     b = np.minimum(n, n + lags)

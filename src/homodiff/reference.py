@@ -20,7 +20,7 @@ These are the estimators the homogeneous differentiators are compared with:
 The Kalman filter and the α-β observer are the order-matched linear peers of
 the homogeneous differentiators; their recursion runs in the C core
 (``homodiff/linear.h``, one filter per channel, GIL released); the others are
-pure numpy/scipy. All work along
+pure numpy. All work along
 ``axis`` (default ``-1``, time last) of arrays with any leading channels, and
 follow the time convention of ``docs/methods.md``: the value returned at index
 ``k`` uses samples up to ``y_k`` only (the centred Diop estimate is the one
@@ -36,6 +36,7 @@ import numbers
 
 import numpy as np
 
+from . import _dsp
 from ._checks import as_signal, normalize_axis, positive
 
 __all__ = ["backward_difference", "diop_weights", "diop_derivative",
@@ -97,8 +98,7 @@ def _fir_causal(y_last: np.ndarray, b: np.ndarray) -> np.ndarray:
     n = y_last.shape[-1]
     out = np.full(y_last.shape, np.nan)
     if n >= b.size:
-        import scipy.signal  # lazy: importing scipy.signal costs ~1 s at start-up
-        out[..., b.size - 1:] = scipy.signal.lfilter(b, [1.0], y_last, axis=-1)[..., b.size - 1:]
+        out[..., b.size - 1:] = _dsp.fir_filter(b, y_last)[..., b.size - 1:]
     return out
 
 
@@ -493,11 +493,10 @@ def _steady_state(order: int, h: float, q: float, r: float):
     ``q h^(2n+1) / r`` and stays well conditioned at small h), then scaled
     back: ``K_i = K̃_i / h^i``.
     """
-    import scipy.linalg  # lazy: importing scipy costs time at start-up
     s = order + 1
     F1, Q1 = _white_noise_model(order, 1.0, 1.0)
     ratio = q * h ** (2 * order + 1) / r
-    Pm = scipy.linalg.solve_discrete_are(F1.T, np.eye(s)[:, :1], ratio * Q1, np.array([[1.0]]))
+    Pm = _dsp.solve_dare(F1.T, np.eye(s)[:, :1], ratio * Q1, np.array([[1.0]]))
     Kt, Pt = _joseph_update(Pm, 1.0)
     scale = h ** -np.arange(s, dtype=float)
     return Kt * scale, r * Pt * np.outer(scale, scale), Kt
@@ -893,11 +892,9 @@ def alpha_beta_gains(order=1, *, tracking_index=None, q=None, r=None, h=None):
         if n != 2:
             raise ValueError(f"order: the tracking index form is for orders [1, 2], got {n} "
                              "(use q, r, h or gains)")
-        import scipy.linalg  # lazy
         G = np.array([[0.5], [1.0], [1.0]])              # Wiener-process acceleration, T = 1
         F1, _ = _white_noise_model(2, 1.0, 1.0)
-        Pm = scipy.linalg.solve_discrete_are(F1.T, np.eye(3)[:, :1], lam * lam * (G @ G.T),
-                                             np.array([[1.0]]))
+        Pm = _dsp.solve_dare(F1.T, np.eye(3)[:, :1], lam * lam * (G @ G.T), np.array([[1.0]]))
         Kt, _ = _joseph_update(Pm, 1.0)
         return Kt * _FACT[:3]
     if q is None or r is None or h is None:

@@ -28,9 +28,8 @@ import math
 from typing import Sequence
 
 import numpy as np
-import scipy.interpolate
-import scipy.optimize
-import scipy.signal
+
+from . import _dsp
 
 __all__ = [
     "Signal", "sine", "sum_of_sines", "chirp", "polynomial_segments",
@@ -231,7 +230,7 @@ def polynomial_segments(h: float, breaks: Sequence[float],
         if ci.ndim != 1 or ci.size == 0 or not np.all(np.isfinite(ci)):
             raise ValueError(f"coefficients[{i}]: must be a non-empty finite 1-D sequence")
         c[deg - ci.size:, i] = ci[::-1]          # PPoly wants decreasing powers
-    pp = scipy.interpolate.PPoly(c, br, extrapolate=True)
+    pp = _dsp.PiecewisePoly(c, br)
     t, h = _times(br[-1] - br[0], h, br[0])
     events = []
     for i in range(1, br.size - 1):
@@ -275,7 +274,7 @@ def _move_acceleration(distance: float, v_max: float, a_max: float, j_max: float
 
     vp = v_max
     if vp * ta(vp) > distance:
-        vp = scipy.optimize.brentq(lambda v: v * ta(v) - distance, 0.0, v_max, xtol=1e-15, rtol=1e-14)
+        vp = _dsp.bisect_root(lambda v: v * ta(v) - distance, 0.0, v_max, 1e-15, 1e-14)
     tj, tca, ap = phase(vp)
     tc = max(distance / vp - ta(vp), 0.0)
     dur = [tj, tca, tj, tc, tj, tca, tj]
@@ -352,14 +351,14 @@ def point_to_point(h: float, waypoints: Sequence[float], *, v_max: float, a_max:
     a0 = np.asarray(a0)
     a1 = np.asarray(a1)
     slope = (a1 - a0) / np.diff(br)
-    acc = scipy.interpolate.PPoly(np.vstack([slope, a0]), br)
+    acc = _dsp.PiecewisePoly(np.vstack([slope, a0]), br)
     vel = acc.antiderivative(1)
     if profile == "rectangular":
         # Piecewise-constant velocity (the acceleration is Diracs at events).
         c = np.zeros((1, br.size - 1))
         for (s0, s1, v) in directions:
             c[0, (br[:-1] >= s0 - 1e-12) & (br[1:] <= s1 + 1e-12)] = v
-        vel = scipy.interpolate.PPoly(c, br)
+        vel = _dsp.PiecewisePoly(c, br)
     pos = vel.antiderivative(1)
     tt, h = _times(br[-1], h, 0.0)
     x = wp[0] + pos(tt)
@@ -470,10 +469,10 @@ def add_band_limited_noise(signal: Signal, sigma: float, f_low: float, f_high: f
     rng = _rng(seed)
     w = rng.standard_normal(signal.measured.shape)
     if f_low > 0:
-        sos = scipy.signal.butter(order, [f_low, f_high], btype="bandpass", fs=1 / signal.h, output="sos")
+        sos = _dsp.butter_sos(order, (f_low, f_high), 1 / signal.h)
     else:
-        sos = scipy.signal.butter(order, f_high, btype="lowpass", fs=1 / signal.h, output="sos")
-    nb = scipy.signal.sosfiltfilt(sos, w, axis=-1)
+        sos = _dsp.butter_sos(order, f_high, 1 / signal.h)
+    nb = _dsp.sosfiltfilt(sos, w)
     sd = np.std(nb, axis=-1, keepdims=True)
     nb = nb * np.where(sd > 0, sigma / np.where(sd > 0, sd, 1.0), 0.0)
     return signal.with_measured(signal.measured + nb, "bandnoise")

@@ -93,9 +93,11 @@ def _error(msg: str) -> None:
     print(f"homodiff: error: {msg}", file=sys.stderr)
 
 
-# The command line's own dependencies (the numerical package needs numpy and
-# scipy only): the distribution that provides each, and the extra to install.
-_CLI_MODULES = {"pyarrow": "pyarrow", "tqdm": "tqdm", "matplotlib": "matplotlib"}
+# The command line's own dependencies (the numerical package needs numpy
+# only; scipy is for the simulators, the [sim] extra, part of [cli]): the
+# distribution that provides each, and the extra to install.
+_CLI_MODULES = {"pyarrow": "pyarrow", "tqdm": "tqdm", "matplotlib": "matplotlib",
+                "scipy": "scipy"}
 
 
 def _missing_extra(exc: ImportError) -> str | None:

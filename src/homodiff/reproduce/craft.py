@@ -54,7 +54,11 @@ def _settle_time(err: np.ndarray, t: np.ndarray, t0: float, tol: float) -> np.nd
     """Per channel: time after t0 from which the RMS of err over a sliding
     SETTLE_RMS_SPAN window stays below tol (NaN if never within the record;
     the RMS, not |err|, so that noise peaks do not count as transient)."""
-    import scipy.ndimage
+    try:
+        import scipy.ndimage
+    except ImportError:  # the [sim] extra
+        from .._dsp import sim_extra_missing
+        raise sim_extra_missing("homodiff reproduce craft") from None
     k0 = int(np.searchsorted(t, t0))
     w = max(1, int(round(SETTLE_RMS_SPAN / (t[1] - t[0]))))
     ms = scipy.ndimage.uniform_filter1d(np.nan_to_num(err[:, k0:], nan=np.inf) ** 2, w, axis=1,

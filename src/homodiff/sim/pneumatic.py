@@ -32,7 +32,11 @@ import math
 from typing import Callable
 
 import numpy as np
-import scipy.optimize
+try:
+    import scipy.optimize
+except ImportError:  # the [sim] extra
+    from .._dsp import sim_extra_missing
+    raise sim_extra_missing("homodiff.sim.pneumatic") from None
 
 from .. import signals as _signals
 

@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from .. import _dsp
+
 __all__ = ["OBJECTIVES", "WARMUP_FRACTION", "HUBER_M", "noise_sigma", "estimate_cutoff",
            "vbkb_gamma", "whiteness", "make_objective", "Objective"]
 
@@ -128,7 +130,7 @@ def noise_sigma(y: np.ndarray) -> float:
 def estimate_cutoff(y: np.ndarray, h: float) -> float:
     """Cutoff frequency (Hz) of the signal's content, from its spectrum.
 
-    Welch's power spectral density (scipy.signal.welch, Hann windows, linear
+    Welch's power spectral density (homodiff._dsp.welch, Hann windows, linear
     detrend) of the first difference of ``y`` (pre-whitening: the spectra of
     positions fall too steeply for a window's leakage), divided by the
     difference's gain ``|2 sin(pi f h)|^2 / h^2``; the noise floor is the
@@ -138,8 +140,6 @@ def estimate_cutoff(y: np.ndarray, h: float) -> float:
     interpolation first (the spectrum needs a regular grid; with timestamps
     the nominal period is used).
     """
-    from scipy.signal import welch
-
     y = np.asarray(y, dtype=np.float64)
     n = y.size
     ok = np.isfinite(y)
@@ -150,7 +150,7 @@ def estimate_cutoff(y: np.ndarray, h: float) -> float:
     lo, hi = 2.0 / (n * h), 0.5 * fn
     d = np.diff(y) / h
     nper = int(min(d.size, max(256, d.size // CUTOFF_SEGMENTS)))
-    f, p = welch(d, fs=1.0 / h, window="hann", nperseg=nper, detrend="linear")
+    f, p = _dsp.welch(d, 1.0 / h, nper)
     g = (2.0 * np.sin(np.pi * f * h) / h) ** 2
     keep = f > 0
     f, p = f[keep], p[keep] / g[keep]
@@ -192,8 +192,6 @@ def whiteness(r: np.ndarray, lags: int = WHITENESS_LAGS) -> dict[str, float]:
     ``lags`` degrees of freedom). On long records a small p-value flags even
     a harmless correlation: read ``max_rho`` for the size of it.
     """
-    from scipy.stats import chi2
-
     r = np.asarray(r, dtype=np.float64)
     r = r[np.isfinite(r)]
     n = r.size
@@ -206,7 +204,7 @@ def whiteness(r: np.ndarray, lags: int = WHITENESS_LAGS) -> dict[str, float]:
     rho = np.array([float(np.dot(r[k:], r[:-k])) / den for k in range(1, lags + 1)])
     q = float(n * (n + 2) * np.sum(rho ** 2 / (n - np.arange(1, lags + 1))))
     return {"rho1": float(rho[0]), "max_rho": float(np.max(np.abs(rho))), "q": q,
-            "p_value": float(chi2.sf(q, lags))}
+            "p_value": _dsp.chi2_sf(q, lags)}
 
 
 # --------------------------------------------------------------------------

@@ -34,6 +34,33 @@ else()
 endif()
 option(HOMODIFF_BUILD_TESTS "Build the C tests (ctest)" ${HOMODIFF_TOP_LEVEL})
 option(HOMODIFF_FUZZ "Build the libFuzzer target (clang only)" OFF)
+# Per-method images (src/hd_select.h, docs/embedded.md): the methods and the
+# family's schemes compiled in, by name; the others are refused by init
+# (HD_ERR_METHOD / HD_ERR_SCHEME) and take no code. Default: all.
+set(HOMODIFF_METHODS "all" CACHE STRING
+    "Seeds' methods built in: all, or a list of bd;e2d;implicit;sides;sidl;sidp;sidmp;sihd1;sihd2")
+set(HOMODIFF_SCHEMES "all" CACHE STRING
+    "Family schemes built in: all, or a list of euler;taylor;implicit;sihd;filtering;equivalent")
+function(homodiff_mask var names all)
+  if(names STREQUAL "all")
+    list(LENGTH all n)
+    math(EXPR mask "(1 << ${n}) - 1")
+  else()
+    set(mask 0)
+    foreach(name IN LISTS names)
+      list(FIND all "${name}" i)
+      if(i LESS 0)
+        message(FATAL_ERROR "homodiff: unknown name '${name}' in ${var} (allowed: ${all})")
+      endif()
+      math(EXPR mask "${mask} | (1 << ${i})")
+    endforeach()
+  endif()
+  set(${var}_MASK ${mask} PARENT_SCOPE)
+endfunction()
+homodiff_mask(HOMODIFF_METHODS "${HOMODIFF_METHODS}"
+              "bd;e2d;implicit;sides;sidl;sidp;sidmp;sihd1;sihd2")
+homodiff_mask(HOMODIFF_SCHEMES "${HOMODIFF_SCHEMES}"
+              "euler;taylor;implicit;sihd;filtering;equivalent")
 
 set(HOMODIFF_WARNINGS -Wall -Wextra -Wpedantic)
 if(HOMODIFF_WERROR)
@@ -72,6 +99,8 @@ function(homodiff_library name kind)
     target_compile_options(${name} PRIVATE ${HOMODIFF_WARNINGS})
   endif()
   target_link_libraries(${name} PUBLIC ${HOMODIFF_LIBM})
+  target_compile_definitions(${name} PRIVATE HD_METHODS=${HOMODIFF_METHODS_MASK}u
+                                             HD_SCHEMES=${HOMODIFF_SCHEMES_MASK}u)
 endfunction()
 
 include(GNUInstallDirs)

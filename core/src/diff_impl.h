@@ -5,6 +5,7 @@
  * validation, the default start, the rejection rule, the fast path with the
  * saturating redo, and the counters.
  */
+#include "hd_select.h"
 #include "kernel_common_impl.h"
 #include "explicit_impl.h"
 #include "implicit_impl.h"
@@ -22,7 +23,7 @@ static inline int HD_L(hd_positive)(HD_T x)
 static hd_status HD_L(hd_validate)(const HD_TYPE(params) *p)
 {
     hd_method m = p->method;
-    if ((unsigned)m >= HD_METHOD_COUNT)
+    if ((unsigned)m >= HD_METHOD_COUNT || !HD_HAS_METHOD(m)) /* not built in: hd_select.h */
         return HD_ERR_METHOD;
     if (!HD_L(hd_positive)(p->h))
         return HD_ERR_H;
@@ -107,15 +108,30 @@ hd_status HD_FN(diff, set_state)(HD_TYPE(diff) *state, HD_T z1, HD_T z2, HD_T ep
 HD_ALWAYS_INLINE void HD_L(hd_kernel)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
                                       HD_T h, int sat, HD_L(hd_next) *o)
 {
+    /* a method not built in (hd_select.h: a constant 0) is never reached
+     * (its init refuses it): its kernel is not referenced, the outputs only
+     * zeroed to keep them defined */
+    static const HD_L(hd_next) unreached;
     switch (method) {
-    case HD_METHOD_E2D: HD_L(hd_k_e2d)(s, y, h, sat, o); break;
-    case HD_METHOD_IMPLICIT: HD_L(hd_k_implicit)(s, y, h, sat, o); break;
-    case HD_METHOD_SIDES: HD_L(hd_k_sides)(s, y, h, sat, o); break;
-    case HD_METHOD_SIDL: HD_L(hd_k_sidl)(s, y, h, sat, o); break;
+    case HD_METHOD_E2D:
+        if (HD_HAS_METHOD(HD_METHOD_E2D)) HD_L(hd_k_e2d)(s, y, h, sat, o); else *o = unreached;
+        break;
+    case HD_METHOD_IMPLICIT:
+        if (HD_HAS_METHOD(HD_METHOD_IMPLICIT)) HD_L(hd_k_implicit)(s, y, h, sat, o);
+        else *o = unreached;
+        break;
+    case HD_METHOD_SIDES:
+        if (HD_HAS_METHOD(HD_METHOD_SIDES)) HD_L(hd_k_sides)(s, y, h, sat, o); else *o = unreached;
+        break;
+    case HD_METHOD_SIDL:
+        if (HD_HAS_METHOD(HD_METHOD_SIDL)) HD_L(hd_k_sidl)(s, y, h, sat, o); else *o = unreached;
+        break;
     case HD_METHOD_SIDP:
     case HD_METHOD_SIDMP:
     case HD_METHOD_SIHD1:
-    case HD_METHOD_SIHD2: HD_L(hd_k_projector)(method, s, y, h, sat, o); break;
+    case HD_METHOD_SIHD2:
+        if (HD_ANY_PROJECTOR) HD_L(hd_k_projector)(method, s, y, h, sat, o); else *o = unreached;
+        break;
     case HD_METHOD_BD:
     default: HD_L(hd_k_bd)(s, y, h, sat, o); break;
     }
@@ -443,6 +459,8 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_run)(HD_TYPE(diff) *st, size_t nc, hd_method 
              : HD_L(hd_run)(st, nc, M, DT, y, ycs, yts, hk, z1, z2, ocs, ots, n))
 #define HD_RUN_CASE(M)                                                                   \
     case M:                                                                              \
+        if (!HD_HAS_METHOD(M)) /* not built in (hd_select.h): refused by init */        \
+            return HD_ERR_METHOD;                                                        \
         return dt ? HD_RUN_NC(M, 1) : HD_RUN_NC(M, 0)
 
 /* The one dispatch on (method, dt, channel count); hk is NULL when dt = 0. */

@@ -5,6 +5,7 @@
  * does validation, the constants of a period, the default start, the
  * rejection rule, the saturating redo, the counters and the block loops.
  */
+#include "hd_select.h"
 #include "kernel_common_impl.h"
 #include "family_kernel_common_impl.h"
 #include "family_taylor_impl.h"
@@ -23,7 +24,7 @@ static inline int HD_L(hd_fpositive)(HD_T x)
 static hd_status HD_L(hd_fvalidate)(const HD_TYPE(nparams) *p)
 {
     unsigned i, ng;
-    if ((unsigned)p->scheme >= HD_SCHEME_COUNT)
+    if ((unsigned)p->scheme >= HD_SCHEME_COUNT || !HD_HAS_SCHEME(p->scheme)) /* hd_select.h */
         return HD_ERR_SCHEME;
     if (p->order < 1 || p->order > HD_MAX_ORDER)
         return HD_ERR_ORDER;
@@ -192,14 +193,35 @@ hd_status HD_FN(ndiff, set_state)(HD_TYPE(ndiff) *state, const HD_T *z, const HD
 static inline void HD_L(hd_fkernel)(const HD_TYPE(ndiff) *s, const HD_L(hd_fk) *K, HD_T y,
                                     int sat, HD_L(hd_fnext) *o)
 {
+    /* a scheme not built in (hd_select.h) is refused by init, never reached:
+     * its kernel is not referenced, the outputs only zeroed */
+    static const HD_L(hd_fnext) unreached;
     switch (s->p.scheme) {
-    case HD_SCHEME_EULER: HD_L(hd_fk_taylor)(0, s->p.order, s, s->z, K, y, sat, o); break;
-    case HD_SCHEME_TAYLOR: HD_L(hd_fk_taylor)(1, s->p.order, s, s->z, K, y, sat, o); break;
-    case HD_SCHEME_IMPLICIT: HD_L(hd_fk_implicit)(s, K, y, sat, o); break;
-    case HD_SCHEME_SIHD: HD_L(hd_fk_sihd)(s->p.order, s, s->z, K, y, sat, o); break;
-    case HD_SCHEME_FILTERING: HD_L(hd_fk_filtering)(s, K, y, sat, o); break;
+    case HD_SCHEME_EULER:
+        if (HD_HAS_SCHEME(HD_SCHEME_EULER)) HD_L(hd_fk_taylor)(0, s->p.order, s, s->z, K, y, sat, o);
+        else *o = unreached;
+        break;
+    case HD_SCHEME_TAYLOR:
+        if (HD_HAS_SCHEME(HD_SCHEME_TAYLOR)) HD_L(hd_fk_taylor)(1, s->p.order, s, s->z, K, y, sat, o);
+        else *o = unreached;
+        break;
+    case HD_SCHEME_IMPLICIT:
+        if (HD_HAS_SCHEME(HD_SCHEME_IMPLICIT)) HD_L(hd_fk_implicit)(s, K, y, sat, o);
+        else *o = unreached;
+        break;
+    case HD_SCHEME_SIHD:
+        if (HD_HAS_SCHEME(HD_SCHEME_SIHD)) HD_L(hd_fk_sihd)(s->p.order, s, s->z, K, y, sat, o);
+        else *o = unreached;
+        break;
+    case HD_SCHEME_FILTERING:
+        if (HD_HAS_SCHEME(HD_SCHEME_FILTERING)) HD_L(hd_fk_filtering)(s, K, y, sat, o);
+        else *o = unreached;
+        break;
     case HD_SCHEME_EQUIVALENT:
-    default: HD_L(hd_fk_equivalent)(s, K, y, sat, o); break;
+    default:
+        if (HD_HAS_SCHEME(HD_SCHEME_EQUIVALENT)) HD_L(hd_fk_equivalent)(s, K, y, sat, o);
+        else *o = unreached;
+        break;
     }
 }
 
@@ -434,9 +456,15 @@ static int HD_L(hd_fhot_dispatch)(HD_TYPE(ndiff) *s, const HD_T *y, ptrdiff_t ys
     return 0;
 #endif
     switch (s->p.scheme) {
-    case HD_SCHEME_EULER: HD_FHOT_ORDERS(HD_SCHEME_EULER)
-    case HD_SCHEME_TAYLOR: HD_FHOT_ORDERS(HD_SCHEME_TAYLOR)
-    case HD_SCHEME_SIHD: HD_FHOT_ORDERS(HD_SCHEME_SIHD)
+    case HD_SCHEME_EULER:
+        if (!HD_HAS_SCHEME(HD_SCHEME_EULER)) return 0; /* not built in (hd_select.h) */
+        HD_FHOT_ORDERS(HD_SCHEME_EULER)
+    case HD_SCHEME_TAYLOR:
+        if (!HD_HAS_SCHEME(HD_SCHEME_TAYLOR)) return 0;
+        HD_FHOT_ORDERS(HD_SCHEME_TAYLOR)
+    case HD_SCHEME_SIHD:
+        if (!HD_HAS_SCHEME(HD_SCHEME_SIHD)) return 0;
+        HD_FHOT_ORDERS(HD_SCHEME_SIHD)
     default: return 0;
     }
 }

@@ -7,6 +7,7 @@
  * vec = 1: bit selects, no branch), the check of the result, the commit.
  * The lanes compute exactly what the one-channel step computes.
  */
+#include "hd_select.h"
 #include "kernel_common_impl.h"
 #include "explicit_impl.h"
 #include "projector_impl.h"
@@ -116,6 +117,8 @@ HD_ALWAYS_INLINE size_t HD_L(hd_gsteps)(hd_method method, int dt, int contig, HD
 
 #define HD_GSTEPS_CASE(M)                                                                 \
     case M:                                                                               \
+        if (!HD_HAS_METHOD(M)) /* not built in (hd_select.h) */                           \
+            return 0;                                                                     \
         return dt       ? HD_L(hd_gsteps)(M, 1, 0, L, y, yts, h, z1o, z2o, ocs, ots, m, n)      \
                : contig ? HD_L(hd_gsteps)(M, 0, 1, L, y, yts, h, z1o, z2o, ocs, ots, m, n)      \
                         : HD_L(hd_gsteps)(M, 0, 0, L, y, yts, h, z1o, z2o, ocs, ots, m, n)

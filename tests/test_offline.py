@@ -249,9 +249,9 @@ def test_offline_refuses_float32_naming_dtype():
     """The offline passes run in float64: dtype=float32 is refused, not ignored."""
     y = np.sin(np.arange(200) * 1e-2)
     with pytest.raises(ValueError, match="dtype"):
-        homodiff.differentiate(y, 1e-2, method="e2d", lambda1=30.0, lambda2=200.0,
-                               alpha=0.8, causal=False, dtype=np.float32)
+        hd.differentiate(y, 1e-2, method="e2d", lambda1=30.0, lambda2=200.0,
+                         alpha=0.8, causal=False, dtype=np.float32)
     with pytest.raises(ValueError, match="dtype"):
-        homodiff.cascade(y, 1e-2, stages=[dict(method="e2d", lambda1=30.0, lambda2=200.0,
-                                               alpha=0.8)] * 2,
-                         causal=False, dtype="float32")
+        hd.cascade(y, 1e-2, stages=[dict(method="e2d", lambda1=30.0, lambda2=200.0,
+                                         alpha=0.8)] * 2,
+                   causal=False, dtype="float32")

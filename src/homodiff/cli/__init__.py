@@ -1,7 +1,7 @@
 """The command line ``homodiff`` (see docs/cli.md).
 
-Subcommands: ``demo``, ``run FILE``, ``compare FILE``, ``methods``,
-``reproduce {pneumatic,craft}``. ``main(argv)`` returns the exit status:
+Subcommands: ``demo``, ``run FILE``, ``compare FILE``, ``tune FILE``,
+``report FILE``, ``methods``, ``reproduce {pneumatic,craft}``. ``main(argv)`` returns the exit status:
 0 success, 1 a failure that is not the input's fault, 2 bad input (one line
 ``homodiff: error: ...`` on stderr naming the file, line, column or
 parameter, and no output file left behind), 3 the output cannot be written
@@ -50,7 +50,7 @@ class Command:
 
 # Commands in the order of `homodiff --help`; modules of this package that
 # define COMMAND = dict(name=, help=, add_arguments=, handler=).
-BUILTIN = ("demo", "run", "compare", "tune", "methods", "reproduce")
+BUILTIN = ("demo", "run", "compare", "tune", "report", "methods", "reproduce")
 # module of each command, relative to this package (tune lives with the tuner)
 _MODULES = {"methods": ".listing", "tune": "..tune.cli"}
 _COMMANDS: dict[str, Command] = {}
@@ -95,7 +95,9 @@ def _error(msg: str) -> None:
 
 # The command line's own dependencies (the numerical package needs numpy and
 # scipy only): the distribution that provides each, and the extra to install.
-_CLI_MODULES = {"pyarrow": "pyarrow", "tqdm": "tqdm", "matplotlib": "matplotlib"}
+_CLI_MODULES = {"pyarrow": "pyarrow", "tqdm": "tqdm", "matplotlib": "matplotlib",
+                "plotly": "plotly"}
+_EXTRA_OF = {"plotly": "report"}  # the others: cli
 
 
 def _missing_extra(exc: ImportError) -> str | None:
@@ -103,7 +105,7 @@ def _missing_extra(exc: ImportError) -> str | None:
     name = (getattr(exc, "name", None) or "").split(".")[0]
     if name in _CLI_MODULES:
         return (f"this command needs {_CLI_MODULES[name]}, which the package does not "
-                "install by default: pip install 'homodiff[cli]'")
+                f"install by default: pip install 'homodiff[{_EXTRA_OF.get(name, 'cli')}]'")
     return None
 
 

@@ -23,6 +23,10 @@ def add_arguments(p):
         mod = _reproduce_module(exp)
         if mod is not None and hasattr(mod, "add_arguments"):
             mod.add_arguments(e)
+            e.add_argument("--html", action="store_true",
+                           help=f"also write the figures and tables as one interactive, "
+                                f"self-contained page, OUT/{exp}.html (needs the [report] "
+                                "extra)")
         else:
             e.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
             e.add_argument("--out", "-o", metavar="DIR", default=f"reproduce-{exp}",
@@ -50,6 +54,8 @@ def cmd_reproduce(args) -> int:
               file=sys.stderr)
         return EXIT_FAILURE
     try:  # the modules validate their options with ValueError naming them
+        if getattr(args, "html", False):
+            return _with_html(mod, args)
         if hasattr(mod, "main"):
             return int(mod.main(args) or 0)
         result = mod.run(seed=args.seed, out=args.out, short=args.short,
@@ -57,6 +63,31 @@ def cmd_reproduce(args) -> int:
     except ValueError as exc:
         raise UsageError(f"reproduce {args.experiment}: {exc}") from None
     print(json.dumps(result, indent=2, default=_json_default) if args.json else result)
+    return EXIT_OK
+
+
+def _with_html(mod, args) -> int:
+    """Run the experiment, print its tables as usual, and write OUT/<exp>.html."""
+    import os
+    from ..report.reproduction import reproduction_page
+    from ..reproduce import common as C
+    import plotly  # noqa: F401  (the [report] extra, checked before the long run)
+    with C.capture_figures() as figures:
+        res = mod.run(seed=args.seed, out=args.out, short=args.short,
+                      progress=sys.stderr.isatty())
+    print(json.dumps(res, indent=2) if args.json else mod.format_text(res))
+    with C.capture_tables() as tables:
+        text = mod.format_text(res)
+    doc = (mod.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ").replace("``", "")
+    page = reproduction_page(
+        f"homodiff reproduce {args.experiment}",
+        [doc, f"seed {res.get('seed')}{', short run' if res.get('short') else ''}; "
+              f"computed in {res.get('seconds', float('nan')):.1f} s"],
+        figures, text, tables)
+    path = os.path.join(args.out, f"{args.experiment}.html")
+    size = page.write(path)
+    if not args.json:
+        print(f"wrote {path} ({size / 1e6:.2f} MB, {page.figures} figures)")
     return EXIT_OK
 
 

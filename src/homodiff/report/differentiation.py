@@ -180,12 +180,12 @@ def differentiation_page(title: str, t: np.ndarray, columns: Sequence[Column],
         fig.add_trace(trace(c.y, f"{c.name} measured", MEASURED_COLOR, group="measured"),
                       row=r, col=1)
         r += 1
-        if c.reference is not None:
-            fig.add_trace(trace(c.reference, "reference", REFERENCE_COLOR, width=1.4,
-                                group="reference"), row=r, col=1)
         for e in _noisiest_first(est, lambda e: e.velocity):
             fig.add_trace(trace(e.velocity, e.method, color[e.method], group=e.method),
                           row=r, col=1)
+        if c.reference is not None:  # on top, dashed: the estimates show through
+            fig.add_trace(trace(c.reference, "reference", REFERENCE_COLOR, width=1.4,
+                                group="reference", dash="dash"), row=r, col=1)
         rng = initial_range([c.reference] if c.reference is not None else
                             [_smoothest([e.velocity for e in est])])
         if rng:

@@ -4,6 +4,8 @@ changed), JSON and text tables."""
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import json
 import math
 import os
@@ -14,7 +16,39 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 __all__ = ["prepare_out", "Progress", "new_figure", "save_figure", "write_json",
-           "to_jsonable", "format_table", "check_seed"]
+           "to_jsonable", "format_table", "check_seed", "capture_figures", "capture_tables"]
+
+# What the HTML page of a reproduction collects (homodiff reproduce --html):
+# the figures saved, and the tables formatted, within capture_figures() /
+# capture_tables().
+_FIGURES: contextvars.ContextVar = contextvars.ContextVar("figures", default=None)
+_TABLES: contextvars.ContextVar = contextvars.ContextVar("tables", default=None)
+TABLE_TOKEN = "\x00table {}\x00"
+
+
+@contextlib.contextmanager
+def capture_figures():
+    """Within the block, :func:`save_figure` also records (file name, figure)
+    in the list this yields."""
+    got: list = []
+    token = _FIGURES.set(got)
+    try:
+        yield got
+    finally:
+        _FIGURES.reset(token)
+
+
+@contextlib.contextmanager
+def capture_tables():
+    """Within the block, :func:`format_table` records (header, rows) in the
+    list this yields and returns the line ``TABLE_TOKEN.format(index)``
+    instead of the text (so a page puts a real table where the text had one)."""
+    got: list = []
+    token = _TABLES.set(got)
+    try:
+        yield got
+    finally:
+        _TABLES.reset(token)
 
 
 def check_seed(seed) -> int:
@@ -72,6 +106,9 @@ def save_figure(fig, out: Path, name: str, files: list, *, short: bool = False) 
     path = out / name
     fig.savefig(path, dpi=DPI_SHORT if short else DPI)
     files.append(str(path))
+    got = _FIGURES.get()
+    if got is not None:
+        got.append((name, fig))
     return str(path)
 
 
@@ -118,6 +155,10 @@ def _fmt(v) -> str:
 
 def format_table(rows: Iterable[Sequence], header: Sequence[str]) -> str:
     """A plain-text table, columns aligned."""
+    got = _TABLES.get()
+    if got is not None:
+        got.append((list(map(str, header)), [[_fmt(c) for c in r] for r in rows]))
+        return TABLE_TOKEN.format(len(got) - 1)
     cells = [list(map(str, header))] + [[_fmt(c) for c in r] for r in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
     lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))

@@ -26,6 +26,10 @@ def add_arguments(p):
 DEMO_DURATION_S = 12.0
 DEMO_MOTOR = 3
 DEMO_SKIP_S = 0.5  # start-up transient left out of the metrics
+# The acceleration panel spans the exact acceleration's range widened by
+# this share of it on each side: the estimates' errors show, their noise
+# does not set the scale.
+ACC_PAD = 0.35
 
 
 def _demo_signal(seed: int):
@@ -88,8 +92,14 @@ def cmd_demo(args) -> int:
     casc = hd.cascade(y, h, stages=[p2, p2])
     cols["bd_bd_acceleration"] = np.asarray(bd2)
     cols["sihd2_cascade_acceleration"] = np.asarray(casc.acceleration)
+    # ... and the family's order-2 SIHD (z_2 is the acceleration), its gains
+    # tuned on the recording (homodiff.tune): one differentiator, readable.
+    tuned = hd.tune(y, h, method="sihd", order=2)
+    fam = hd.differentiate(y, h, **tuned.params)
+    cols["sihd_order2_acceleration"] = np.asarray(fam.derivatives[2])
     acc_rows = []
-    for name in ("bd_bd_acceleration", "sihd2_cascade_acceleration"):
+    for name in ("bd_bd_acceleration", "sihd2_cascade_acceleration",
+                 "sihd_order2_acceleration"):
         a = cols[name]
         acc_rows.append({"estimate": name.replace("_acceleration", ""),
                          "rmse": float(M.rmse(a, sig.acceleration, t=t, skip=DEMO_SKIP_S)),
@@ -115,7 +125,7 @@ def cmd_demo(args) -> int:
     print(table(rows, ["method", "rmse", "max_error", "error_std", "share_sd"]))
     print(f"parameters: the CRAFT set of [S] eq. 16 ({fmt_params(CRAFT_DEFAULTS)}; "
           "sidp: theta=0); share_sd: share of steps inside the sliding domain")
-    print("acceleration (rad/s^2):")
+    print(f"acceleration (rad/s^2); sihd_order2: {tuned.summary()}")
     print(table(acc_rows, ["estimate", "rmse", "error_std"]))
     print(f"wrote {csv_path}" + ("" if args.no_plot else f" and {png_path}")
           + f" ({elapsed:.1f} s)")
@@ -153,12 +163,17 @@ def _plot_demo(path, cols, desc):
             ax.set_title("zoom: 1 s around the fastest motion", fontsize=8)
         ax.legend(fontsize=8, ncol=4)
     ax = axes[3]
-    ax.plot(t, cols["bd_bd_acceleration"], color="C7", lw=0.5, label="bd twice")
-    ax.plot(t, cols["sihd2_cascade_acceleration"], color="C3", lw=1.0, label="sihd2 cascade")
+    # The scale is the truth's (an estimate's noise must not set it); the
+    # twice-differenced trace and the cascade with the CRAFT gains (their noise
+    # is several times the signal) would fill the panel: in the table only.
+    ax.plot(t, cols["sihd_order2_acceleration"], color="C3", lw=1.1,
+            label="sihd order 2 (tuned)")
     ax.plot(t, cols["acceleration"], "k", lw=1.0, label="exact")
-    a = np.concatenate([cols["sihd2_cascade_acceleration"], cols["acceleration"]])
-    lo, hi = np.nanpercentile(a, [0.5, 99.5])
-    ax.set_ylim(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo))
+    lo, hi = float(np.nanmin(cols["acceleration"])), float(np.nanmax(cols["acceleration"]))
+    pad = ACC_PAD * max(hi - lo, 1e-9)
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_title("acceleration: the family's order-2 SIHD, tuned (bd twice and the sihd2 "
+                 "cascade with the CRAFT gains are off this scale: see the table)", fontsize=8)
     ax.set_ylabel("acceleration [rad/s^2]")
     ax.set_xlabel("t [s]")
     ax.legend(fontsize=8, ncol=3)

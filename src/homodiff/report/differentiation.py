@@ -226,7 +226,7 @@ def differentiation_page(title: str, t: np.ndarray, columns: Sequence[Column],
     spec_figs = []
     for c in columns:
         est = [e for e in estimates if e.column == c.name]
-        fig = make_subplots(rows=2, cols=1, vertical_spacing=0.12,
+        fig = make_subplots(rows=2, cols=1, vertical_spacing=0.2,
                             subplot_titles=[f"{c.name}: spectrum of the measured signal",
                                             f"{c.name}: spectrum of the velocity estimates"])
         p = _psd(c.y, 1.0 / h)
@@ -276,9 +276,9 @@ def differentiation_page(title: str, t: np.ndarray, columns: Sequence[Column],
     if any(v is not None for v in sd + sd2):
         fig = go.Figure([go.Bar(x=labels, y=sd, name="steps inside SD [%]"),
                          go.Bar(x=labels, y=sd2, name="steps inside SD' [%]")])
-        fig.update_layout(template="plotly_white", barmode="group", height=380,
+        fig.update_layout(template="plotly_white", barmode="group", height=340,
                           yaxis=dict(title="share of steps [%]", range=[0, 105]),
-                          margin=dict(l=60, r=20, t=40, b=120),
+                          margin=dict(l=60, r=20, t=40, b=60),
                           title="Share of steps inside the sliding domains (projector methods)")
         page.figure(fig)
     page.note("Inside SD / SD': the share of steps where the error was inside the sliding "

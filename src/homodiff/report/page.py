@@ -35,7 +35,7 @@ p{margin:.3em 0}.hd-note{color:#555;font-size:.92em}
 .hd-ok{background:#eef8ee;border-left:4px solid #3a3;padding:.4em .8em;margin:.4em 0}
 table{border-collapse:collapse;margin:.5em 0 1em;font-size:.88em}
 th,td{border:1px solid #ddd;padding:.25em .6em;text-align:right;white-space:nowrap}
-th{background:#f4f4f4}.hd-wrap td{white-space:normal;text-align:left;max-width:60em}td:first-child,th:first-child{text-align:left}
+th{background:#f4f4f4}.hd-wrap td,.hd-wrap th{white-space:normal;text-align:left;max-width:60em}td:first-child,th:first-child{text-align:left}
 caption{caption-side:top;text-align:left;font-weight:600;padding:.3em 0}
 .hd-figure{width:100%;margin:.5em 0}pre{background:#f7f7f7;padding:.6em;overflow-x:auto}
 """

@@ -151,11 +151,14 @@ def test_report_renders_in_chromium(browser, report_page, shots):
         tables = page.locator("table.hd-table")
         assert tables.count() == 3  # diagnostics, metrics, parameters
         assert "rmse" in tables.nth(1).inner_text()
-        # linked zoom: zooming the first time figure zooms the second
-        page.evaluate("Plotly.relayout('hd-fig-1', {'xaxis.range': [2, 4]})")
+        # linked zoom: a zoom on the bottom row of the first time figure (what
+        # a drag there does) zooms its other rows and the second time figure
+        page.evaluate("Plotly.relayout('hd-fig-1', {'xaxis4.range[0]': 2, "
+                      "'xaxis4.range[1]': 4})")
         page.wait_for_function("() => { const r = document.getElementById('hd-fig-2')"
                                ".layout.xaxis.range; return r && Math.abs(r[0] - 2) < 1e-9 "
                                "&& Math.abs(r[1] - 4) < 1e-9; }", timeout=10_000)
+        assert page.evaluate("document.getElementById('hd-fig-1').layout.xaxis.range") == [2, 4]
         assert page.evaluate("document.getElementById('hd-fig-3').layout.xaxis.type") == "log"
         page.evaluate("window.scrollTo(0, 0)")
         page.screenshot(path=str(shots / "report-zoomed.png"))

@@ -46,14 +46,25 @@ _SCRIPT = """
 (function(){
   var divs=[].slice.call(document.querySelectorAll('div.hd-figure'));
   var linking=false;
+  // The x range of a relayout event on any row (xaxis, xaxis2, ...): the
+  // rows of one figure match, so one key says it; null if x did not change.
+  function xrange(ev){
+    for(var k in ev){
+      var m=/^(xaxis\\d*)\\.(range|autorange)/.exec(k);
+      if(!m)continue;
+      if(m[2]==='autorange')return {'xaxis.autorange':true};
+      var r=ev[m[1]+'.range'];
+      if(r)return {'xaxis.range':[r[0],r[1]]};
+      var r0=ev[m[1]+'.range[0]'],r1=ev[m[1]+'.range[1]'];
+      if(r0!==undefined&&r1!==undefined)return {'xaxis.range':[r0,r1]};
+    }
+    return null;
+  }
   function link(src){
     src.on('plotly_relayout',function(ev){
       if(linking||src.dataset.link!=='time')return;
-      var upd={},r0=ev['xaxis.range[0]'],r1=ev['xaxis.range[1]'];
-      if(ev['xaxis.range'])upd={'xaxis.range':ev['xaxis.range']};
-      else if(r0!==undefined&&r1!==undefined)upd={'xaxis.range':[r0,r1]};
-      else if(ev['xaxis.autorange'])upd={'xaxis.autorange':true};
-      else return;
+      var upd=xrange(ev);
+      if(!upd)return;
       linking=true;
       var ps=divs.filter(function(d){return d!==src&&d.dataset.link==='time';})
         .map(function(d){return Plotly.relayout(d,upd);});
@@ -63,10 +74,16 @@ _SCRIPT = """
   var drawn=divs.map(function(div){
     var spec=JSON.parse(document.getElementById(div.id+'-data').textContent);
     return Plotly.newPlot(div,spec.data,spec.layout,
-      {responsive:true,displaylogo:false,scrollZoom:false}).then(function(){link(div);});
+      {responsive:true,displaylogo:false,scrollZoom:false});
   });
-  Promise.all(drawn).then(function(){document.body.dataset.rendered=String(divs.length);},
-    function(e){console.error('homodiff report: a figure failed to draw: '+e);});
+  // Once all are drawn the page has its final width (scroll bar): resize
+  // every figure to it, then link them and say the page is ready.
+  Promise.all(drawn).then(function(){
+    return Promise.all(divs.map(function(d){return Plotly.Plots.resize(d);}));
+  }).then(function(){
+    divs.forEach(link);
+    document.body.dataset.rendered=String(divs.length);
+  },function(e){console.error('homodiff report: a figure failed to draw: '+e);});
 })();
 """
 

@@ -233,3 +233,29 @@ def test_demo_acceleration_panel_estimate_is_readable(tmp_path, capsys):
     assert rows["sihd_order2"]["error_std"] < READABLE_ERROR_SHARE * spread
     assert rows["bd_bd"]["error_std"] > spread  # why bd twice is not drawn
     assert (tmp_path / "demo.png").stat().st_size > 0
+
+
+def test_matplotlib_figures_become_interactive_ones():
+    from homodiff.report.mpl import figure_from_matplotlib
+    from homodiff.reproduce.common import new_figure
+    mfig, ax = new_figure(2, 1, sharex=True)
+    t = np.linspace(0, 1, 50_000)
+    ax[0, 0].plot(t, np.sin(t), "k--", label="truth")
+    ax[0, 0].plot(t, np.cos(t), lw=0.5, label="_hidden")
+    ax[0, 0].axvline(0.5, color="r", ls=":")
+    ax[0, 0].set_ylim(-2, 2)
+    ax[0, 0].set(title="top", ylabel="rad")
+    ax[1, 0].bar([0, 1], [1e-3, 10.0], label="SSE")
+    ax[1, 0].set_yscale("log")
+    fig, decimated = figure_from_matplotlib(mfig)
+    assert decimated  # 50 000 points > 2 * DISPLAY_BUCKETS
+    kinds = [tr.type for tr in fig.data]
+    assert kinds == ["bar", "scatter", "scatter"]
+    bar, truth, hidden = fig.data
+    assert truth.name == "truth" and truth.line.dash == "dash" and truth.showlegend
+    assert not hidden.showlegend
+    assert len(truth.x) <= 4000 and np.isclose(np.max(truth.y), np.sin(1.0), rtol=1e-6)
+    assert list(fig.layout.yaxis.range) == [-2, 2] and fig.layout.yaxis.title.text == "rad"
+    assert fig.layout.yaxis2.type == "log"
+    assert [s.x0 for s in fig.layout.shapes] == [0.5]  # the axvline
+    assert fig.layout.annotations[0].text == "top"

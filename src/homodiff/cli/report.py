@@ -197,6 +197,7 @@ def _time_info(t: np.ndarray, time_col, h) -> str:
 
 
 def cmd_report(args) -> int:
+    import plotly  # noqa: F401  (the [report] extra: said before any reading)
     from ..io import InputError, open_table
     from ..report import Column, differentiation_page
 

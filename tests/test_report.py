@@ -250,8 +250,8 @@ def test_matplotlib_figures_become_interactive_ones():
     fig, decimated = figure_from_matplotlib(mfig)
     assert decimated  # 50 000 points > 2 * DISPLAY_BUCKETS
     kinds = [tr.type for tr in fig.data]
-    assert kinds == ["bar", "scatter", "scatter"]
-    bar, truth, hidden = fig.data
+    assert kinds == ["scatter", "scatter", "bar"]  # axes in order, then their artists
+    truth, hidden, bar = fig.data
     assert truth.name == "truth" and truth.line.dash == "dash" and truth.showlegend
     assert not hidden.showlegend
     assert len(truth.x) <= 4000 and np.isclose(np.max(truth.y), np.sin(1.0), rtol=1e-6)

@@ -45,14 +45,13 @@ caption{caption-side:top;text-align:left;font-weight:600;padding:.3em 0}
 _SCRIPT = """
 (function(){
   var divs=[].slice.call(document.querySelectorAll('div.hd-figure'));
-  var linking=false;
   // The x range of a relayout event on any row (xaxis, xaxis2, ...): the
   // rows of one figure match, so one key says it; null if x did not change.
   function xrange(ev){
     for(var k in ev){
       var m=/^(xaxis\\d*)\\.(range|autorange)/.exec(k);
       if(!m)continue;
-      if(m[2]==='autorange')return {'xaxis.autorange':true};
+      if(m[2]==='autorange'){if(ev[k]===true)return {'xaxis.autorange':true};continue;}
       var r=ev[m[1]+'.range'];
       if(r)return {'xaxis.range':[r[0],r[1]]};
       var r0=ev[m[1]+'.range[0]'],r1=ev[m[1]+'.range[1]'];
@@ -60,15 +59,19 @@ _SCRIPT = """
     }
     return null;
   }
+  // A span passed on to figure d is expected back as d's own relayout event
+  // (its echo), which is not passed on again: no loop, and an echo that
+  // comes late (a slow machine) cannot undo a newer zoom.
   function link(src){
     src.on('plotly_relayout',function(ev){
-      if(linking||src.dataset.link!=='time')return;
+      if(src.dataset.link!=='time')return;
       var upd=xrange(ev);
       if(!upd)return;
-      linking=true;
-      var ps=divs.filter(function(d){return d!==src&&d.dataset.link==='time';})
-        .map(function(d){return Plotly.relayout(d,upd);});
-      Promise.all(ps).then(function(){linking=false;},function(){linking=false;});
+      var key=JSON.stringify(upd);
+      if(src.hdExpect===key){src.hdExpect=null;return;}
+      divs.forEach(function(d){
+        if(d!==src&&d.dataset.link==='time'){d.hdExpect=key;Plotly.relayout(d,upd);}
+      });
     });
   }
   var drawn=divs.map(function(div){

@@ -70,7 +70,17 @@ _SCRIPT = """
       var key=JSON.stringify(upd);
       if(src.hdExpect===key){src.hdExpect=null;return;}
       divs.forEach(function(d){
-        if(d!==src&&d.dataset.link==='time'){d.hdExpect=key;Plotly.relayout(d,upd);}
+        if(d===src||d.dataset.link!=='time')return;
+        // every x axis of d (its rows match, but a range given to one row
+        // alone may be overridden by another row's autorange)
+        var send={};
+        Object.keys(d.layout).filter(function(k){return /^xaxis\\d*$/.test(k);})
+          .forEach(function(k){
+            if(upd['xaxis.autorange'])send[k+'.autorange']=true;
+            else{send[k+'.range']=upd['xaxis.range'].slice();send[k+'.autorange']=false;}
+          });
+        d.hdExpect=key;
+        Plotly.relayout(d,send);
       });
     });
   }

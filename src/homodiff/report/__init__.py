@@ -6,7 +6,7 @@
   trace is drawn with a bounded number of points and no extreme hidden.
 - :func:`differentiation_page`: the page of ``homodiff report`` from arrays
   (:class:`Column`, :class:`Estimate`).
-- :func:`figure_from_matplotlib`: a matplotlib figure's lines and bars as an
+- ``mpl.figure_from_matplotlib``: a matplotlib figure's lines and bars as an
   interactive plotly figure (``homodiff reproduce ... --html``).
 """
 

@@ -1674,6 +1674,18 @@ class Cascade(_Streaming):
 
     _kind = _KIND_CASCADE
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> "Cascade":
+        # family stages of any order (as in cascade()): the streaming mixed
+        # cascade of homodiff/family/streaming.py, a subclass
+        if cls is Cascade:
+            from .family import cascade as _fcascade  # (the family imports this module)
+
+            if _fcascade.is_mixed(kwargs.get("stages")):
+                from .family.streaming import MixedCascade
+
+                return object.__new__(MixedCascade)
+        return object.__new__(cls)
+
     def __init__(self, h: float, *, stages: Any, channels: Any = None,
                  state: State | None = None):
         hv = _check_h(h)

@@ -20,15 +20,51 @@ import numpy as np
 
 from .params import is_family_call
 
+#: Stages of a cascade with family stages (batch and streaming).
+MAX_STAGES = 8
+
+
+def stage_is_family(s: dict) -> bool:
+    """True when stage ``s`` (a dict of differentiate() parameters) is a
+    family stage: the rule ``differentiate`` decides by (params.is_family_call)."""
+    return is_family_call(s.get("method", "sihd2"), s.get("order"), s.get("gains"),
+                          s.get("L"), s.get("omega"))
+
 
 def is_mixed(stages: Any) -> bool:
     """True when a stage list needs this module: a stage that ``differentiate``
-    would send to the family (params.is_family_call), or one with an order."""
+    would send to the family (stage_is_family), or one with an order."""
     if not isinstance(stages, (list, tuple)):
         return False
-    return any(isinstance(s, dict) and ("order" in s or is_family_call(
-        s.get("method", "sihd2"), None, s.get("gains"), s.get("L"), s.get("omega")))
-        for s in stages)
+    return any(isinstance(s, dict) and ("order" in s or stage_is_family(s)) for s in stages)
+
+
+def check_stages(stages: Any, state: Any) -> None:
+    """The stage list (1 to 8 dicts, none holding a call's own argument) and
+    a state (None or the CascadeState of as many stages): TypeError /
+    ValueError naming the stage. Shared by the batch run and the streaming
+    MixedCascade (family/streaming.py)."""
+    if not isinstance(stages, (list, tuple)) or not 1 <= len(stages) <= MAX_STAGES:
+        raise ValueError(f"stages must be a list of 1 to {MAX_STAGES} dicts")
+    for i, s in enumerate(stages):
+        if not isinstance(s, dict):
+            raise TypeError(f"stages[{i}] must be a dict of differentiate() parameters, "
+                            f"got {type(s).__name__}")
+        if any(k in s for k in ("y", "h", "t", "axis", "state", "out")):
+            raise ValueError(f"stages[{i}]: y, h, t, axis, state and out belong to the call")
+    if state is not None and (not isinstance(state, CascadeState)
+                              or len(state.stages) != len(stages)):
+        raise ValueError(f"state must be the CascadeState of a previous call with the same "
+                         f"{len(stages)} stages")
+
+
+def derivatives_of(stage_outputs: list) -> list:
+    """The cascade's derivatives from its stages' outputs (each z_0 ... z_n
+    of one stage): stage 0's all, then stage i's z_1 ... z_{n_i}."""
+    out: list = []
+    for i, d in enumerate(stage_outputs):
+        out.extend(list(d) if i == 0 else list(d[1:]))
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,18 +104,7 @@ class CascadeResult:
 def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any) -> CascadeResult:
     from ..differentiators import differentiate
 
-    if not isinstance(stages, (list, tuple)) or not 1 <= len(stages) <= 8:
-        raise ValueError("stages must be a list of 1 to 8 dicts")
-    for i, s in enumerate(stages):
-        if not isinstance(s, dict):
-            raise TypeError(f"stages[{i}] must be a dict of differentiate() parameters, "
-                            f"got {type(s).__name__}")
-        if any(k in s for k in ("y", "h", "t", "axis", "state", "out")):
-            raise ValueError(f"stages[{i}]: y, h, t, axis, state and out belong to the call")
-    if state is not None and (not isinstance(state, CascadeState)
-                              or len(state.stages) != len(stages)):
-        raise ValueError(f"state must be the CascadeState of a previous call with the same "
-                         f"{len(stages)} stages")
+    check_stages(stages, state)
     if isinstance(y, np.ma.MaskedArray):
         y = np.ma.filled(y.astype(np.float64), np.nan)
     arr = np.asarray(y, dtype=np.float64)
@@ -97,9 +122,9 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any) -> CascadeRe
             raise type(exc)(f"stages[{i}]: {exc}") from None
         results.append(r)
         d = np.asarray(r.derivatives)
-        outs.extend(list(d) if i == 0 else list(d[1:]))
+        outs.append(d)
         inp = np.where(rejected, np.nan, d[-1])  # rejected by stage 0: by every stage
-    derivs = np.stack(outs)
+    derivs = np.stack(derivatives_of(outs))
     return CascadeResult(position=derivs[0], velocity=derivs[1],
                          acceleration=derivs[2] if len(derivs) > 2 else None,
                          derivatives=derivs,

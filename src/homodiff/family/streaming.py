@@ -1,15 +1,19 @@
 """Streaming objects of the family: one sample at a time (a control loop),
-over the same C step as the batch call."""
+over the same C step as the batch call: :class:`Differentiator` (one
+family method) and :class:`MixedCascade` (a cascade mixing family stages of
+any order with the seeds' methods; built by ``homodiff.Cascade``)."""
 
 from __future__ import annotations
 
 import math
+import numbers
 import threading
 from typing import Any
 
 import numpy as np
 
 from .. import _core
+from ..differentiators import Cascade as _Cascade
 from .params import FamilyParams, resolve
 from .state import FamilyState, pack, unpack
 
@@ -120,3 +124,183 @@ class Differentiator:
     def __repr__(self) -> str:
         return (f"Differentiator(h={self._h!r}, channels={self._channels or None}, "
                 f"{self._params.as_dict()})")
+
+
+# --------------------------------------------------------------------------
+# streaming cascade whose stages may be family methods of any order
+
+#: differentiate()'s family-only keywords and their defaults (a seeds' stage
+#: may repeat a default, as in the batch call).
+_FAMILY_ONLY = {"order": 1, "gains": None, "L": None, "omega": None, "amplitude": None,
+                "flags": True, "n_filter": 0, "r": None}
+
+
+def _seeds_stage(s: dict, i: int, h: float, shape: tuple[int, ...] | None):
+    """A seeds' two-state stage of a mixed cascade: the seeds' streaming
+    object over the C differentiator step (the step of ``differentiate``)."""
+    from ..differentiators import _STAGE_KEYS, _make_stage, _Streaming
+
+    where = f"stages[{i}]: "
+    for k, v in s.items():
+        if k in _STAGE_KEYS:
+            continue
+        if k not in _FAMILY_ONLY:
+            raise TypeError(f"{where}unexpected parameter {k!r}")
+        if v is not _FAMILY_ONLY[k] and v != _FAMILY_ONLY[k]:
+            raise ValueError(f"{where}{k} is read by the family methods only; got {k}={v!r} "
+                             f"for method {s.get('method', 'sihd2')!r}")
+    stage = _make_stage(s.get("method", "sihd2"), s.get("lambda1"), s.get("lambda2"),
+                        s.get("alpha"), s.get("mu"), s.get("theta"), h, where, "Cascade")
+    obj = object.__new__(_Streaming)
+    obj._setup(h, (stage,), shape, None)
+    return obj
+
+
+def _stage_of(obj: Any) -> Any:
+    return obj.params if isinstance(obj, Differentiator) else obj.stages[0]
+
+
+class MixedCascade(_Cascade):
+    """Streaming cascade whose stages may be family methods of any order,
+    mixed with the seeds' two-state methods: what ``homodiff.Cascade(h,
+    stages=...)`` builds when a stage is a family stage (cascade.is_mixed).
+
+    The rules of the batch :func:`homodiff.cascade` with such stages
+    (family/cascade.py): stage 0 reads ``y``, stage i > 0 the highest
+    derivative of stage i-1; a sample stage 0 rejects (NaN, infinite,
+    masked) is rejected by every stage. Each stage steps with its own
+    streaming object (:class:`Differentiator` for a family stage, the seeds'
+    streaming step for the others), so every recursion is the C step the
+    batch pass runs: ``update`` sample by sample equals the batch cascade
+    bit for bit. A seeds' stage needs its gains (no tuning on a stream).
+
+    ``update(y, dt=None)`` returns a :class:`homodiff.CascadeEstimate`:
+    ``derivatives`` are stage 0's z_0 ... z_{n_0}, then stage i's z_1 ...
+    z_{n_i} (floats for a scalar object, arrays shaped ``channels`` else).
+    ``state`` is a :class:`homodiff.family.cascade.CascadeState`, the type of
+    the batch result's state (either continues the other).
+
+    >>> import homodiff
+    >>> c = homodiff.Cascade(h=0.01, stages=[dict(method="taylor", order=2, L=5.0),
+    ...                                      dict(method="sihd2", lambda1=30.0,
+    ...                                           lambda2=300.0, alpha=0.9)])
+    >>> len(c.update(1.0).derivatives)
+    4
+    """
+
+    def __init__(self, h: float, *, stages: Any, channels: Any = None,
+                 state: Any = None):
+        from ..differentiators import _channel_shape, _check_h
+        from .cascade import check_stages, stage_is_family
+
+        check_stages(stages, None)
+        hv = _check_h(h)
+        shape = _channel_shape(channels)
+        self._h = hv
+        self._scalar = shape is None
+        self._chan = () if shape is None else shape
+        runners = []
+        for i, s in enumerate(stages):
+            if stage_is_family(s) or "order" in s:
+                kw = dict(s)
+                method = kw.pop("method", "sihd2")
+                try:
+                    runners.append(Differentiator(method, h=hv, channels=shape, **kw))
+                except (TypeError, ValueError) as exc:
+                    raise type(exc)(f"stages[{i}]: {exc}") from None
+            else:
+                runners.append(_seeds_stage(s, i, hv, shape))
+        self._runners = tuple(runners)
+        self._family = tuple(isinstance(r, Differentiator) for r in runners)
+        self._stages = tuple(_stage_of(r) for r in runners)
+        self._mlock = threading.Lock()
+        if state is not None:
+            self.state = state
+
+    @property
+    def order(self) -> int:
+        """The highest derivative (the sum of the stages' orders)."""
+        return sum(r.order if f else 1 for r, f in zip(self._runners, self._family))
+
+    def reset(self) -> None:
+        """Every stage back to its fresh state."""
+        with self._mlock:
+            for r in self._runners:
+                r.reset()
+
+    @property
+    def state(self):
+        from .cascade import CascadeState
+
+        with self._mlock:
+            return CascadeState(tuple(r.state for r in self._runners))
+
+    @state.setter
+    def state(self, st: Any) -> None:
+        from .cascade import CascadeState, check_stages
+
+        if not isinstance(st, CascadeState):
+            raise TypeError(f"state must be the CascadeState of a mixed cascade "
+                            f"(result.state or obj.state), got {type(st).__name__}")
+        check_stages([{}] * len(self._runners), st)
+        with self._mlock:
+            old = [r.state for r in self._runners]
+            for i, (r, s) in enumerate(zip(self._runners, st.stages)):
+                try:
+                    r.state = s
+                except (TypeError, ValueError) as exc:
+                    for rr, o in zip(self._runners[:i], old):  # nothing half-loaded
+                        rr.state = o
+                    raise type(exc)(f"state.stages[{i}]: {exc}") from None
+
+    @property
+    def diagnostics(self) -> tuple:
+        """Per stage: that stage's counters since the start."""
+        return self.state.diagnostics
+
+    def update(self, y: Any, dt: float | None = None):
+        """One sample (a real number, or an array shaped ``channels``) ->
+        CascadeEstimate; ``dt`` the period since the previous sample, in
+        (0, inf), given to every stage (default the nominal ``h``)."""
+        from .. import _inputs
+        from ..differentiators import CascadeEstimate, _real
+        from .cascade import derivatives_of
+
+        if dt is not None:
+            dtv = _real("dt", dt)
+            if not (math.isfinite(dtv) and dtv > 0.0):
+                raise ValueError(f"dt must be in (0, inf), got {dt!r}")
+            dt = dtv
+        y = _inputs.unmask(y)
+        if self._scalar:
+            if isinstance(y, (bool, np.bool_)) or not isinstance(y, (numbers.Real, np.ndarray)):
+                raise TypeError(f"y must be a real number for a scalar Cascade, got {y!r}")
+            if isinstance(y, np.ndarray) and y.shape != ():
+                raise ValueError(f"y must be a scalar (channels=None), got shape {y.shape}")
+            inp: Any = _real("y", y)
+            rejected: Any = not math.isfinite(inp)
+        else:
+            inp = np.asarray(y)
+            if inp.dtype.kind not in "fiu":
+                raise TypeError(f"y must hold real numbers, got dtype {inp.dtype}")
+            if inp.shape != self._chan:
+                raise ValueError(f"y must be shaped {self._chan} (channels), got {inp.shape}")
+            inp = np.asarray(inp, dtype=np.float64)
+            rejected = ~np.isfinite(inp)
+        outs = []
+        with self._mlock:
+            for r, fam in zip(self._runners, self._family):
+                z = r.update(inp, dt)
+                if self._scalar:
+                    z = [float(v) for v in z]
+                    inp = math.nan if rejected else z[-1]
+                else:
+                    z = list(z)
+                    inp = np.where(rejected, np.nan, z[-1])
+                outs.append(z)
+        d = tuple(derivatives_of(outs))
+        return CascadeEstimate(d[0], d[1], d[2] if len(d) > 2 else None, d)
+
+    def __repr__(self) -> str:
+        return (f"Cascade(h={self._h!r}, stages={[s.as_dict() for s in self._stages]!r}, "
+                f"channels={self.channels!r})")

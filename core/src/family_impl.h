@@ -197,7 +197,9 @@ static inline void HD_L(hd_fkernel)(const HD_TYPE(ndiff) *s, const HD_L(hd_fk) *
     case HD_SCHEME_TAYLOR: HD_L(hd_fk_taylor)(1, s->p.order, s, s->z, K, y, sat, o); break;
     case HD_SCHEME_IMPLICIT: HD_L(hd_fk_implicit)(s, K, y, sat, o); break;
     case HD_SCHEME_SIHD: HD_L(hd_fk_sihd)(s->p.order, s, s->z, K, y, sat, o); break;
-    case HD_SCHEME_FILTERING: HD_L(hd_fk_filtering)(s, K, y, sat, o); break;
+    case HD_SCHEME_FILTERING:
+        HD_L(hd_fk_filtering)(s->p.order, s->p.n_filter, s, s->z, s->w, K, y, sat, o);
+        break;
     case HD_SCHEME_EQUIVALENT:
     default: HD_L(hd_fk_equivalent)(s, K, y, sat, o); break;
     }
@@ -318,14 +320,16 @@ static hd_status HD_L(hd_fstep)(HD_TYPE(ndiff) *s, HD_T y, HD_T h_k, int dt, HD_
 
 
 /*
- * The hot path of the explicit and semi-implicit schemes (the seeds' hd_step
- * idea, diff_impl.h). While the state is started, has no pending gap and
- * holds the constants of its nominal period, and while the sample and the
- * step's result are finite, a step is the scheme's kernel and the commit,
- * nothing else: the kernel is the very function the full rule calls
- * (hd_fk_taylor, hd_fk_sihd), inlined with a constant scheme and order (sc,
- * n: the callers below pass literals) so that its loops unroll, and it reads
- * the estimates from a local copy that stays in registers. Any other sample
+ * The hot path of the explicit, semi-implicit and filtering schemes (the
+ * seeds' hd_step idea, diff_impl.h). While the state is started, has no
+ * pending gap and holds the constants of its nominal period, and while the
+ * sample and the step's result are finite, a step is the scheme's kernel and
+ * the commit, nothing else: the kernel is the very function the full rule
+ * calls (hd_fk_taylor, hd_fk_sihd, hd_fk_filtering), inlined with a constant
+ * scheme and order (sc, n: the callers below pass literals; the filtering
+ * order n_f stays a variable) so that its loops unroll, and it reads the
+ * estimates (and the filtering states w) from local copies that stay in
+ * registers. Any other sample
  * (the first one, a rejected one, a gap, a saturated step) goes through
  * hd_fstep with the state written back first. The same operations in the
  * same order: the same bits, counters included (core/tests/test_family.c
@@ -339,8 +343,9 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
                                          size_t nsamp)
 {
     const HD_T h = s->p.h;
+    const unsigned nf = sc == HD_SCHEME_FILTERING ? s->p.n_filter : 0;
     hd_status last = HD_OK;
-    HD_T z[HD_MAX_STATES];
+    HD_T z[HD_MAX_STATES], w[HD_MAX_STATES];
     HD_L(hd_fk) K;
     uint64_t hot = 0;
     int ready = s->started && s->gap == 0 && s->ch == h;
@@ -349,6 +354,8 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
     HD_FUNROLL
     for (i = 0; i <= n; ++i)
         z[i] = s->z[i];
+    for (i = 0; i < nf; ++i)
+        w[i] = s->w[i];
     HD_L(hd_fk_of)(s, h, &K);
     for (k = 0; k < nsamp; ++k) {
         const HD_T yk = y[(ptrdiff_t)k * ys];
@@ -357,15 +364,21 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
             int ok = 1;
             if (sc == HD_SCHEME_SIHD)
                 HD_L(hd_fk_sihd)(n, s, z, &K, yk, 0, &o);
+            else if (sc == HD_SCHEME_FILTERING)
+                HD_L(hd_fk_filtering)(n, nf, s, z, w, &K, yk, 0, &o);
             else
                 HD_L(hd_fk_taylor)(sc == HD_SCHEME_TAYLOR, n, s, z, &K, yk, 0, &o);
             HD_FUNROLL
             for (i = 0; i <= n; ++i)
                 ok &= HD_FABS(o.z[i]) <= HD_TMAX;
+            for (i = 0; i < nf; ++i) /* hd_ffinite */
+                ok &= HD_FABS(o.w[i]) <= HD_TMAX;
             if (ok) {
                 HD_FUNROLL
                 for (i = 0; i <= n; ++i)
                     z[i] = o.z[i];
+                for (i = 0; i < nf; ++i)
+                    w[i] = o.w[i];
                 ++hot;
                 if (sc == HD_SCHEME_SIHD)
                     for (i = 0; i < o.depth; ++i) /* depth <= n + 1 */
@@ -385,6 +398,8 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
             HD_FUNROLL
             for (i = 0; i <= n; ++i)
                 s->z[i] = z[i];
+            for (i = 0; i < nf; ++i)
+                s->w[i] = w[i];
             st = HD_L(hd_fstep)(s, yk, h, 0, v);
             if (st != HD_OK)
                 last = st;
@@ -397,12 +412,16 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
             HD_FUNROLL
             for (i = 0; i <= n; ++i)
                 z[i] = s->z[i];
+            for (i = 0; i < nf; ++i)
+                w[i] = s->w[i];
             ready = s->started && s->gap == 0 && s->ch == h;
         }
     }
     HD_FUNROLL
     for (i = 0; i <= n; ++i)
         s->z[i] = z[i];
+    for (i = 0; i < nf; ++i)
+        s->w[i] = w[i];
     s->diag.steps += hot;
     return last;
 }
@@ -428,7 +447,7 @@ static int HD_L(hd_fhot_dispatch)(HD_TYPE(ndiff) *s, const HD_T *y, ptrdiff_t ys
 #endif
 #if defined(HD_FAMILY_NO_HOT) || defined(__OPTIMIZE_SIZE__)
     /* Size-optimised builds (-Os, e.g. a microcontroller; or on request)
-     * leave out the 21 specialised copies: every sample takes the full rule,
+     * leave out the 28 specialised copies: every sample takes the full rule,
      * which computes the same bits (core/tests/test_family.c checks it). */
     (void)s; (void)y; (void)ys; (void)out; (void)ob; (void)os; (void)nsamp; (void)st;
     return 0;
@@ -437,6 +456,7 @@ static int HD_L(hd_fhot_dispatch)(HD_TYPE(ndiff) *s, const HD_T *y, ptrdiff_t ys
     case HD_SCHEME_EULER: HD_FHOT_ORDERS(HD_SCHEME_EULER)
     case HD_SCHEME_TAYLOR: HD_FHOT_ORDERS(HD_SCHEME_TAYLOR)
     case HD_SCHEME_SIHD: HD_FHOT_ORDERS(HD_SCHEME_SIHD)
+    case HD_SCHEME_FILTERING: HD_FHOT_ORDERS(HD_SCHEME_FILTERING)
     default: return 0;
     }
 }

@@ -445,12 +445,13 @@ static void test_saturation(void)
 }
 
 
-/* The hot path (family_impl.h, hd_fhot: process and step of euler, taylor
- * and sihd with a constant order) against the full rule (process_dt with a
- * constant period, which never takes it): the same bits for every output
- * and the same counters, for every scheme, order 1 ... HD_MAX_ORDER, both
- * flavours, alpha at Levant's value, in between and at 1, sihd with and
- * without flags and at theta = 0, on a signal with NaN samples (gaps), an
+/* The hot path (family_impl.h, hd_fhot: process and step of euler, taylor,
+ * sihd and filtering with a constant order) against the full rule
+ * (process_dt with a constant period, which never takes it): the same bits
+ * for every output, filtering state and counter, for every scheme, order
+ * 1 ... HD_MAX_ORDER, both flavours, alpha at Levant's value, in between and
+ * at 1, sihd with and without flags and at theta = 0, filtering with n_f =
+ * 0 ... 3 (up to HD_MAX_ORDER - n), on a signal with NaN samples (gaps), an
  * infinite one, a jump that saturates explicit Euler, set_state midway, and
  * NULL outputs. */
 #define HOT_N 600
@@ -473,7 +474,8 @@ static void test_hot_path(void)
     static float cf[HD_MAX_STATES][HOT_N];
     double *pa[HD_MAX_STATES], *pb[HD_MAX_STATES];
     float *pfa[HD_MAX_STATES], *pfb[HD_MAX_STATES];
-    const hd_scheme sc[3] = {HD_SCHEME_EULER, HD_SCHEME_TAYLOR, HD_SCHEME_SIHD};
+    const hd_scheme sc[4] = {HD_SCHEME_EULER, HD_SCHEME_TAYLOR, HD_SCHEME_SIHD,
+                             HD_SCHEME_FILTERING};
     int k, si, va;
     unsigned n, i;
     for (k = 0; k < HOT_N; ++k) {
@@ -488,7 +490,7 @@ static void test_hot_path(void)
         pfa[i] = af[i];
         pfb[i] = bf[i];
     }
-    for (si = 0; si < 3; ++si)
+    for (si = 0; si < 4; ++si)
         for (n = 1; n <= HD_MAX_ORDER; ++n)
             for (va = 0; va < 4; ++va) {
                 hd_nparams_f64 q = levant_params(sc[si], n, 1e-2, va == 3 ? 1e12 : 5.0);
@@ -496,8 +498,18 @@ static void test_hot_path(void)
                 hd_ndiff_f64 d1, d2, d3;
                 hd_ndiff_f32 f1, f2, f3;
                 size_t bad = 0, badf = 0;
-                double zs[HD_MAX_STATES];
-                float zsf[HD_MAX_STATES];
+                double zs[HD_MAX_STATES], ws[HD_MAX_STATES];
+                float zsf[HD_MAX_STATES], wsf[HD_MAX_STATES];
+                if (sc[si] == HD_SCHEME_FILTERING) { /* n_f = va, at most 7 - n */
+                    double kap[HD_MAX_STATES];
+                    const double L = va == 3 ? 1e12 : 5.0;
+                    unsigned N;
+                    q.n_filter = (unsigned)va < HD_MAX_ORDER - n ? (unsigned)va : HD_MAX_ORDER - n;
+                    N = n + q.n_filter;
+                    hd_levant_gains(N, kap);
+                    for (i = 0; i <= N; ++i)
+                        q.gains[i] = kap[i] * pow(L, (i + 1.0) / (N + 1));
+                }
                 if (va == 1)
                     q.alpha = 0.5 * (q.alpha + 1.0);
                 if (va >= 2)
@@ -507,6 +519,7 @@ static void test_hot_path(void)
                 memset(&qf, 0, sizeof qf);
                 qf.scheme = q.scheme;
                 qf.order = q.order;
+                qf.n_filter = q.n_filter;
                 qf.h = (float)q.h;
                 qf.alpha = (float)q.alpha;
                 for (i = 0; i < HD_MAX_STATES; ++i)
@@ -535,16 +548,19 @@ static void test_hot_path(void)
                         cf[i][k] = k % 50 == 7 ? af[i][k] : vf[i];
                     }
                 }
-                for (i = 0; i <= n; ++i) {
+                for (i = 0; i < HD_MAX_STATES; ++i) {
                     zs[i] = 0.1 * i;
                     zsf[i] = 0.1f * (float)i;
+                    ws[i] = -0.01 * i;
+                    wsf[i] = -0.01f * (float)i;
                 }
-                hd_ndiff_f64_set_state(&d1, zs, 0);
-                hd_ndiff_f64_set_state(&d2, zs, 0);
-                hd_ndiff_f64_set_state(&d3, zs, 0);
-                hd_ndiff_f32_set_state(&f1, zsf, 0);
-                hd_ndiff_f32_set_state(&f2, zsf, 0);
-                hd_ndiff_f32_set_state(&f3, zsf, 0);
+                CHECK(hd_ndiff_f64_set_state(&d1, zs, ws) == HD_OK &&
+                          hd_ndiff_f64_set_state(&d2, zs, ws) == HD_OK &&
+                          hd_ndiff_f64_set_state(&d3, zs, ws) == HD_OK &&
+                          hd_ndiff_f32_set_state(&f1, zsf, wsf) == HD_OK &&
+                          hd_ndiff_f32_set_state(&f2, zsf, wsf) == HD_OK &&
+                          hd_ndiff_f32_set_state(&f3, zsf, wsf) == HD_OK,
+                      "set_state %d %u", si, n);
                 hd_ndiff_f64_process(&d1, y + 300, 0, 20);
                 hd_ndiff_f64_process_dt(&d2, y + 300, h, 0, 20);
                 hd_ndiff_f32_process(&f1, yf + 300, 0, 20);
@@ -590,6 +606,10 @@ static void test_hot_path(void)
                 for (i = 0; i <= n; ++i) {
                     bad += !hd_same64(d1.z[i], d2.z[i]) + !hd_same64(d3.z[i], d2.z[i]);
                     badf += !hd_same32(f1.z[i], f2.z[i]) + !hd_same32(f3.z[i], f2.z[i]);
+                }
+                for (i = 0; i < q.n_filter; ++i) {
+                    bad += !hd_same64(d1.w[i], d2.w[i]) + !hd_same64(d3.w[i], d2.w[i]);
+                    badf += !hd_same32(f1.w[i], f2.w[i]) + !hd_same32(f3.w[i], f2.w[i]);
                 }
                 CHECK(bad == 0, "hot path f64 %s n=%u variant %d: %zu values differ",
                       hd_scheme_name(sc[si]), n, va, bad);

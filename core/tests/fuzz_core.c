@@ -270,13 +270,16 @@ FUZZ_MULTI(float, f32, FLT_MAX, FLT_MIN)
  * periods. After every call: the state is finite, a rejected call leaves
  * z and w untouched, the counters add up; a copy of the same channel run
  * by process_multi(_dt) in a planar block of 2 channels equals the steps
- * bitwise. FT: flavour type, S: suffix. */
+ * bitwise; with the nominal period, so does a copy run by process_dt with
+ * that period in every sample (the full rule, never the hot path of
+ * family_impl.h: euler, taylor, sihd, filtering), w and counters included.
+ * FT: flavour type, S: suffix. */
 #define FUZZ_FAMILY(FT, S, TOP, BOTTOM)                                                   \
     static void fuzz_family_##S(rd *r)                                                   \
     {                                                                                    \
         hd_nparams_##S p;                                                                \
-        hd_ndiff_##S d, m[2];                                                            \
-        FT ys[64], hs[64], out[HD_MAX_STATES][128];                                      \
+        hd_ndiff_##S d, m[2], full;                                                      \
+        FT ys[64], hs[64], hc[64], out[HD_MAX_STATES][128];                              \
         FT *ptr[HD_MAX_STATES];                                                          \
         unsigned i, n, N, calls = 0;                                                     \
         int k, use_dt = u8(r) & 1, len = 1 + u8(r) % 64;                                 \
@@ -306,6 +309,7 @@ FUZZ_MULTI(float, f32, FLT_MAX, FLT_MIN)
         N = d.p.n_filter;                                                                \
         m[0] = d;                                                                        \
         m[1] = d;                                                                        \
+        full = d;                                                                        \
         for (k = 0; k < len; ++k) {                                                      \
             FT v[HD_MAX_STATES], z0[HD_MAX_STATES];                                      \
             hd_status st;                                                                \
@@ -337,7 +341,19 @@ FUZZ_MULTI(float, f32, FLT_MAX, FLT_MIN)
             for (i = 0; i <= d.p.order; ++i)                                             \
                 REQUIRE(memcmp(&out[i][k], &out[i][64 + k], sizeof(FT)) == 0);           \
         REQUIRE(memcmp(m[0].z, d.z, sizeof d.z) == 0);                                   \
+        REQUIRE(memcmp(m[0].w, d.w, sizeof d.w) == 0);                                   \
         REQUIRE(m[0].diag.steps == d.diag.steps && m[0].diag.rejected == d.diag.rejected); \
+        if (!use_dt) {                                                                   \
+            for (k = 0; k < len; ++k)                                                    \
+                hc[k] = d.p.h;                                                           \
+            hd_ndiff_##S##_process_dt(&full, ys, hc, ptr, (size_t)len);                  \
+            for (k = 0; k < len; ++k)                                                    \
+                for (i = 0; i <= d.p.order; ++i)                                         \
+                    REQUIRE(memcmp(&out[i][k], &out[i][64 + k], sizeof(FT)) == 0);       \
+            REQUIRE(memcmp(full.z, d.z, sizeof d.z) == 0);                               \
+            REQUIRE(memcmp(full.w, d.w, sizeof d.w) == 0);                               \
+            REQUIRE(memcmp(&full.diag, &d.diag, sizeof d.diag) == 0);                    \
+        }                                                                                \
     }
 FUZZ_FAMILY(double, f64, DBL_MAX, DBL_MIN)
 FUZZ_FAMILY(float, f32, FLT_MAX, FLT_MIN)

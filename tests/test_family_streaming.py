@@ -161,3 +161,17 @@ def test_seeds_only_stages_keep_the_c_cascade():
                                     SIHD2])
     y = _signal(300, seed=8)
     assert np.array_equal(_stream(c, y), _stream(m, y), equal_nan=True)  # sihd(1) = SIHD-2
+
+
+def test_mixed_cascade_float32_streaming_equals_batch_bitwise():
+    """dtype=float32: every stage runs the core's float flavour, sample by
+    sample as in the batch cascade (bitwise)."""
+    y = np.sin(np.arange(400) * 1e-2).astype(np.float32)
+    st = [dict(method="taylor", order=2, L=5.0),
+          dict(method="sihd2", lambda1=30.0, lambda2=300.0, alpha=0.9)]
+    b = homodiff.cascade(y, 1e-2, stages=st, dtype=np.float32)
+    c = homodiff.Cascade(h=1e-2, stages=st, dtype=np.float32)
+    s = np.array([c.update(v).velocity for v in y], dtype=np.float64)
+    assert b.velocity.dtype == np.float32
+    assert np.array_equal(s.astype(np.float32), b.velocity)
+    assert np.array_equal(s, b.velocity.astype(np.float64))  # nothing rounded twice

@@ -62,6 +62,8 @@ nav:
       - Results on the simulated benches: results.md
       - Benchmarks: benchmarks.md
       - Benchmarks, offline mode: benchmarks-offline.md
+      - Benchmarks, tuner: benchmarks-tuner.md
+      - Benchmarks, fleets and Dask: benchmarks-fleet.md
       - Simulators: simulators.md
   - Using homodiff:
       - Command line: cli.md

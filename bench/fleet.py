@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-DOCS = ROOT / "docs" / "benchmarks.md"
+DOCS = ROOT / "docs" / "benchmarks-fleet.md"
 BEGIN, END = "<!-- bench.fleet: begin -->", "<!-- bench.fleet: end -->"
 GAINS = ["--lambda1", "20", "--lambda2", "200", "--alpha", "0.9"]
 H = 1e-3
@@ -202,7 +202,7 @@ def main(argv=None) -> int:
                     help="take the throughput figures of an earlier run's JSON (measure "
                          "the overhead only)")
     ap.add_argument("--write-docs", action="store_true",
-                    help="write the section of docs/benchmarks.md")
+                    help="write the section of docs/benchmarks-fleet.md")
     a = ap.parse_args(argv)
     files, rows = (8, 10**5) if a.quick else (a.files, a.rows)
     res = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

@@ -40,6 +40,10 @@ HAND_TYPED = [
     ("1.61–1.93", SEPARATE), ("2–5", DOMAIN), ("1.19", SEPARATE), ("1.57", SEPARATE),
     ("1.65", SEPARATE), ("1.88", SEPARATE), ("1.24", SEPARATE), ("1.29", SEPARATE),
     ("1.25", SEPARATE),
+    # the filtering hot path, before / after (a separate, loaded run)
+    ("0–3", DOMAIN), ("1–5", DOMAIN), ("1.94–3.49", SEPARATE), ("1.13–2.14", SEPARATE),
+    ("1.87–5.38", SEPARATE), ("0.95–2.26", SEPARATE), ("63–138", SEPARATE),
+    ("20–30", SEPARATE),
     ("1.5", TARGET),
     ("25.6", SEPARATE), ("18.4", SEPARATE),                   # own float power vs powf
     ("30", SEPARATE), ("25", SEPARATE), ("13", SEPARATE),     # earlier runs

@@ -168,6 +168,17 @@ def _info(name: str) -> tuple[bool, bool, bool]:
     return bool(_core.uses_gains(i)), bool(_core.uses_theta(i)), bool(_core.has_projector(i))
 
 
+def gains_missing(method: Any, lambda1: Any = None, lambda2: Any = None) -> bool:
+    """The package's one rule for "no gains given": a seeds' method that reads
+    gains, with neither ``lambda1`` nor ``lambda2``. Then the one default
+    applies (homodiff.tune.default_params: tuned on the data), in
+    :func:`differentiate`, ``homodiff run``, ``compare`` and ``report``."""
+    if not isinstance(method, str):
+        return False
+    m = method.strip().lower()
+    return (m in _METHOD_ID and _info(m)[0] and lambda1 is None and lambda2 is None)
+
+
 def method_info(method: str, *, family: bool | None = None) -> dict[str, Any]:
     """What a method reads and reports, from the C core.
 
@@ -1267,8 +1278,7 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
                              f"method {method!r}")
 
     tuned = None
-    if lambda1 is None and lambda2 is None and isinstance(method, str) \
-            and method.strip().lower() in _METHOD_ID and _info(method.strip().lower())[0]:
+    if gains_missing(method, lambda1, lambda2):
         # no gains: the package's one default (homodiff.tune.default_params)
         from .tune import default_params
         p, tuned = default_params(y, h, t=t, method=method.strip().lower(),

@@ -11,6 +11,7 @@ from . import _pipeline as P
 from ._args import FILE_HELP, add_param_flags, add_time_flags, number
 from ._base import EXIT_OK, UsageError, api, nan_to_none, table
 from ._config import flag_values, layered, load_config, name_list, option, sourced
+from ..differentiators import gains_missing
 from ._params import (METHODS, SEED_PARAMS, all_method_names, family_params, fmt_family,
                       is_family, method_params, reads, refuse_unread)
 from .run import LOCKUP_WARN_SHARE, time_options
@@ -217,8 +218,7 @@ def _untuned(method: str, values: dict) -> bool:
     """A seeds' method with gains, neither lambda1 nor lambda2 given: the
     package's one default applies (homodiff.tune.default_params), as in
     ``run`` and ``differentiate``."""
-    return ("lambda1" in METHODS[method].params and values.get("lambda1") is None
-            and values.get("lambda2") is None)
+    return gains_missing(method, values.get("lambda1"), values.get("lambda2"))
 
 
 def _tune_defaults(plist: dict, y: np.ndarray, time_kw: dict, src: str,

@@ -21,6 +21,7 @@ from . import _pipeline as P
 from ._args import FILE_HELP, add_param_flags, add_time_flags
 from ._base import EXIT_OK, UsageError, api
 from ._config import load_config, name_list, option
+from ..differentiators import gains_missing
 from ._params import DEFAULT_METHOD, METHODS, fmt_family, fmt_params
 from .compare import default_max_lag, metrics_row, method_plan
 from .run import LOCKUP_WARN_SHARE, pick_columns, time_options
@@ -257,8 +258,7 @@ def cmd_report(args) -> int:
         cols.append(Column(c, data[c], ref))
         for e in methods:
             pins = None
-            if (family[e] is None and any(k in METHODS[e].params for k in GAIN_KEYS)
-                    and not _given(e, args, cfg, GAIN_KEYS)):
+            if family[e] is None and gains_missing(e, **_given(e, args, cfg, GAIN_KEYS)):
                 pins = _given(e, args, cfg, [k for k in ("alpha", "theta", "mu")
                                              if k in METHODS[e].params])
             est = estimate(e, plist, family, data[c], tkw, opts, c, pins)

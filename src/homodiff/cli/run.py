@@ -12,6 +12,7 @@ from . import _pipeline as P
 from ._args import ORDER_HELP, FILE_HELP, add_param_flags, add_time_flags, positive_int
 from ._base import EXIT_OK, UsageError, api
 from ._config import flag_values, layered, load_config, name_list, option, parse_stage2, sourced
+from ..differentiators import gains_missing
 from ._params import (DEFAULT_METHOD, METHODS, SEED_PARAMS, all_method_names, family_params,
                       fmt_family, fmt_params, is_family, method_params, reads, refuse_unread)
 
@@ -127,8 +128,7 @@ def plan_from(args, cfg: dict, cpath: str) -> Plan:
     # No gains given (flags, config): the one default of the package, the
     # gains tuned on the data (homodiff.tune.default_params), in cmd_run once
     # the columns and the time axis are known.
-    untuned = (method in METHODS and "lambda1" in METHODS[method].params
-               and values.get("lambda1") is None and values.get("lambda2") is None)
+    untuned = gains_missing(method, values.get("lambda1"), values.get("lambda2"))
     return Plan(method, False, stages, given=values, needs_tuning=untuned)
 
 

@@ -329,7 +329,7 @@ def test_state_pickles_and_refuses_other_parameters():
     (dict(method="taylor", order=8, L=1.0), "order"),
     (dict(method="taylor", order=2.5, L=1.0), "order"),
     (dict(method="taylor", order=2, alpha=0.6, gains=[1, 1, 1]), r"alpha must be in \[order"),
-    (dict(method="taylor", order=2), "exactly one of gains"),
+    (dict(method="taylor", order=2), "too short to tune"),  # no gains: tuned, and 5 samples are too few
     (dict(method="taylor", order=2, L=1.0, gains=[1, 2, 3]), "exactly one of gains"),
     (dict(method="taylor", order=2, gains=[1, 2]), "gains must hold"),
     (dict(method="taylor", order=2, gains=[1, -2, 3]), r"gains\[1\]"),
@@ -339,7 +339,7 @@ def test_state_pickles_and_refuses_other_parameters():
     (dict(method="sihd", order=2, L=1.0, theta=1.0), "theta must be in"),
     (dict(method="euler", order=2, L=1.0, n_filter=1), "n_filter is read"),
     (dict(method="filtering", order=5, L=1.0, n_filter=3), "n_filter"),
-    (dict(method="equivalent", order=2), "exactly one of r"),
+    (dict(method="equivalent", order=2), "too short to tune"),  # no r: tuned; 5 samples
     (dict(method="equivalent", order=2, r=-1.0), "r must be"),
     (dict(method="euler", order=2, L=1.0, lambda1=3.0), "lambda1 is read"),
     (dict(method="sihd2", lambda1=1.0, lambda2=1.0, alpha=0.7, order=2), "order is read"),
@@ -373,7 +373,7 @@ def test_mixed_cascade_orders_add_up_and_chunks_equal_one_pass():
     a = homodiff.cascade(y[:123], h, stages=st)
     b = homodiff.cascade(y[123:], h, stages=st, state=a.state)
     assert np.array_equal(np.concatenate([a.derivatives, b.derivatives], axis=1), r.derivatives)
-    with pytest.raises(TypeError, match=r"stages\[1\].*exactly one of gains"):
+    with pytest.raises(TypeError, match=r"stages\[1\].*needs its gains in a cascade"):
         homodiff.cascade(y, h, stages=[st[0], dict(method="taylor", order=2)])
 
 

@@ -1054,6 +1054,23 @@ def _offline_call(fn, y, h, t, axis, state, out, kwargs: dict, caller: str,
     return _offline.run_offline(fn, y, h, t, axis, state, out, kwargs, caller)
 
 
+def _family_default(y, h, t, axis, method, order, alpha, theta, causal) -> tuple[dict, Any]:
+    """A family method called without gains (none of gains, L, omega,
+    amplitude, r) and without a previous chunk's state: the package's one
+    default, homodiff.tune.default_params at the given order, ``alpha`` /
+    ``theta`` pinned when given. Returns (the tuned keywords of
+    differentiate, the TuneResult)."""
+    from .tune import default_params
+
+    pins = {k: v for k, v in (("alpha", alpha), ("theta", theta)) if v is not None}
+    if not _causal(causal):
+        pins["causal"] = False
+    p, res = default_params(y, h, t=t, method=method, order=order,
+                            axis=-1 if axis is None else axis, **pins)
+    p.pop("order", None)
+    return p, res
+
+
 def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str = "sihd2",
                   lambda1: float | None = None, lambda2: float | None = None,
                   alpha: float | None = None, mu: float | None = None,
@@ -1132,9 +1149,9 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         ``t`` (stamps after stamps, seconds after seconds).
     method : str
         One of ``bd, e2d, implicit, sides, sidl, sidp, sidmp, sihd1, sihd2``.
-    lambda1, lambda2 : float
-        Gains in (0, inf); required by every method but ``bd`` (which reads
-        none of the gains).
+    lambda1, lambda2 : float, optional
+        Gains in (0, inf), read by every method but ``bd``; without both,
+        tuned on the data (below).
     alpha : float
         Homogeneity degree in [0.5, 1] (0.5 super-twisting, 1 linear);
         required by every method but ``bd``.
@@ -1155,7 +1172,11 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         ``alpha``, ``theta``, ``mu`` pinned, the others searched;
         docs/tuning.md) and the choice is in ``result.tuning``
         (``.params``); with ``state=`` the state's parameters are used
-        instead.
+        instead. The same holds for a family method given none of
+        ``gains``, ``L``, ``omega``, ``amplitude`` (nor ``r``), at its
+        ``order`` with ``flags`` and ``n_filter`` at their defaults (other
+        settings need their gains). A :func:`cascade`'s stages are not
+        tuned (each reads the previous stage's output).
     axis : int, optional
         Axis of the samples, default the last (the index for pandas input,
         where any other axis is refused).
@@ -1257,17 +1278,43 @@ def differentiate(y: Any, h: float | None = None, *, t: Any = None, method: str 
         if mu is not None:
             raise ValueError(f"mu is read by the seeds' two-state methods only; got mu={mu!r}"
                              f" for method {method!r}")
+        ftuned = None
+        from .family.state import FamilyState
+
+        if (gains is None and L is None and omega is None and amplitude is None
+                and r is None and (flags is True or state is not None)
+                and (n_filter == 0 or state is not None)):
+            # no gains: the package's one default, as for the seeds' methods
+            # (the tuner searches the gains at flags=True, n_filter=0; other
+            # settings need their gains given); a previous chunk's state
+            # carries its parameters (chunks continue with them)
+            if isinstance(state, FamilyState):
+                # (the discrete-time equivalent is set by its r, not by gains)
+                gains = None if state.params.method == "equivalent" else state.params.gains
+                alpha = state.params.alpha if alpha is None else alpha
+                theta = state.params.theta if theta is None else theta
+                r = state.params.r if r is None else r
+            else:
+                p, ftuned = _family_default(y, h, t, axis, method, order, alpha, theta,
+                                            causal)
+                gains, L, omega = p.get("gains"), p.get("L"), p.get("omega")
+                amplitude, r = p.get("amplitude"), p.get("r", r)
+                alpha, theta = p.get("alpha", alpha), p.get("theta", theta)
         fp = _fparams.resolve(method, order=order, alpha=alpha, gains=gains, L=L,
                               omega=omega, amplitude=amplitude, theta=theta, flags=flags,
                               n_filter=n_filter, r=r)
         if not _causal(causal):
-            return _offline_call(differentiate, y, h, t, axis, state, out, dict(
+            fres = _offline_call(differentiate, y, h, t, axis, state, out, dict(
                 method=method, alpha=alpha, theta=theta, order=order, gains=gains, L=L,
                 omega=omega, amplitude=amplitude, flags=flags, n_filter=n_filter, r=r),
                 "differentiate", dtype)
-        from .family.batch import run as _family_run
+        else:
+            from .family.batch import run as _family_run
 
-        return _family_run(y, h, t, axis, state, fp, out, dtype=dtype)
+            fres = _family_run(y, h, t, axis, state, fp, out, dtype=dtype)
+        if ftuned is not None:
+            fres.__dict__["tuning"] = ftuned
+        return fres
     for name, v, default in (("order", order, 1), ("gains", gains, None), ("L", L, None),
                              ("omega", omega, None), ("amplitude", amplitude, None),
                              ("flags", flags, True), ("n_filter", n_filter, 0),

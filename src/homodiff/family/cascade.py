@@ -39,6 +39,16 @@ def is_mixed(stages: Any) -> bool:
     return any(isinstance(s, dict) and ("order" in s or stage_is_family(s)) for s in stages)
 
 
+def _gains_missing(stage: dict) -> bool:
+    """A stage given without its gains (the rule of differentiate's default)."""
+    from ..differentiators import gains_missing
+
+    if stage_is_family(stage) or "order" in stage:
+        return all(stage.get(k) is None for k in ("gains", "L", "omega", "amplitude", "r"))
+    return gains_missing(stage.get("method", "sihd2"), stage.get("lambda1"),
+                         stage.get("lambda2"))
+
+
 def check_stages(stages: Any, state: Any) -> None:
     """The stage list (1 to 8 dicts, none holding a call's own argument) and
     a state (None or the CascadeState of as many stages): TypeError /
@@ -117,6 +127,12 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any,
     for i, s in enumerate(stages):
         kw = dict(s)
         kw.setdefault("method", "sihd2")
+        if _gains_missing(kw) and (state is None or state.stages[i] is None):
+            # as the seeds' cascade: a stage's input is the previous stage's
+            # output, not the data, so stages are not tuned (homodiff.tune)
+            raise TypeError(f"stages[{i}]: method {kw['method']!r} needs its gains in a "
+                            "cascade (exactly one of gains=, L, or omega with amplitude for "
+                            "a family method; lambda1 and lambda2 for a seeds' method)")
         try:
             r = differentiate(inp, h, t=t, axis=ax,
                               state=None if state is None else state.stages[i], dtype=dtype,

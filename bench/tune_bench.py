@@ -283,6 +283,14 @@ def pynumdiff_compare(probs, log) -> list[dict] | None:
     return rows
 
 
+
+def _write_json(args, out: dict) -> int:
+    """The run's figures to --json (when given); the exit status."""
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1, default=str)
+    return 0
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="sihd2 and implicit only, 4 problems")
@@ -313,34 +321,22 @@ def main(argv=None) -> int:
     if args.outliers_only:
         log("outliers: RMSE(tuned with outliers) / RMSE(tuned clean), on the clean signal:")
         out["outliers"] = outlier_check(probs[::2], log)
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump(out, f, indent=1, default=str)
-        return 0
+        return _write_json(args, out)
     if args.objectives_only:
         log("no-truth objectives, RMSE / RMSE(truth-tuned):")
         ms = tuple(os.environ.get("TUNE_BENCH_METHODS", "sihd2,implicit,sihd1").split(","))
         out["objectives"] = objective_comparison(probs, ms, log)
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump(out, f, indent=1, default=str)
-        return 0
+        return _write_json(args, out)
     if args.pynumdiff_only:
         log("pynumdiff.optimize:")
         out["pynumdiff"] = pynumdiff_compare(probs, log)
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump(out, f, indent=1, default=str)
-        return 0
+        return _write_json(args, out)
     if not args.quality_only:
         log("timing (one channel, 1e5 samples):")
         out["timing"] = timing(("sihd2", "implicit", "sides", "e2d", ("sihd", 2))
                                if not args.quick else ("sihd2",), log)
     if args.timing_only:
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump(out, f, indent=1, default=str)
-        return 0
+        return _write_json(args, out)
     log("quality:")
     out["quality"] = quality(methods, probs, log)
     log(f"  geometric mean RMSE(no truth) / RMSE(truth): {out['quality']['geomean_ratio']}")
@@ -352,10 +348,7 @@ def main(argv=None) -> int:
     if not (args.no_pynumdiff or args.quality_only):
         log("pynumdiff.optimize:")
         out["pynumdiff"] = pynumdiff_compare(probs, log)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(out, f, indent=1, default=str)
-    return 0
+    return _write_json(args, out)
 
 
 if __name__ == "__main__":

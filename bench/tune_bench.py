@@ -283,13 +283,13 @@ def pynumdiff_compare(probs, log) -> list[dict] | None:
     return rows
 
 
-
 def _write_json(args, out: dict) -> int:
     """The run's figures to --json (when given); the exit status."""
     if args.json:
         with open(args.json, "w") as f:
             json.dump(out, f, indent=1, default=str)
     return 0
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -358,8 +358,10 @@ def population_on(client: Any):
     (a ``dask.distributed.Client``), one per chunk of parameter sets; the
     losses, hence the choice, are the same as on the local threads.
 
-    >>> with homodiff.dask.population_on(client):       # doctest: +SKIP
-    ...     res = homodiff.tune(y, h)
+    Example (needs a running cluster; tests/test_dask.py runs it)::
+
+        with homodiff.dask.population_on(client):
+            res = homodiff.tune(y, h)
     """
     from .tune import _population
     token = _population.REMOTE.set(_cluster_map(client))

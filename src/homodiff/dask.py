@@ -358,7 +358,8 @@ def population_on(client: Any):
     (a ``dask.distributed.Client``), one per chunk of parameter sets; the
     losses, hence the choice, are the same as on the local threads.
 
-    Example (needs a running cluster; tests/test_dask.py runs it)::
+    Example (needs a running cluster; :func:`tune` is this block around
+    :func:`homodiff.tune`, tested in tests/test_dask.py)::
 
         with homodiff.dask.population_on(client):
             res = homodiff.tune(y, h)

@@ -268,8 +268,8 @@ def cmd_report(args) -> int:
             + ", ".join(columns)
             + (f"; references {', '.join(refs)}" if refs else "")
             + f"; methods {', '.join(methods)}"
-            + ("; mode offline (zero lag, whole record)" if opts
-               else "; mode causal (real time)")]
+            + ("; mode causal (real time)" if opts.get("causal", True)
+               else "; mode offline (zero lag, whole record)")]
     label = (f"{time_col} [s]" if time_col else "t [s]")
     page = differentiation_page(args.title or f"homodiff report: {os.path.basename(src)}",
                                 t, cols, estimates, metrics=metrics, info=info,

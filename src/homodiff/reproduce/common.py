@@ -27,28 +27,27 @@ TABLE_TOKEN = "\x00table {}\x00"
 
 
 @contextlib.contextmanager
-def capture_figures():
-    """Within the block, :func:`save_figure` also records (file name, figure)
-    in the list this yields."""
+def _capture(var: contextvars.ContextVar):
+    """Within the block, ``var`` holds a fresh list, yielded; reset after."""
     got: list = []
-    token = _FIGURES.set(got)
+    token = var.set(got)
     try:
         yield got
     finally:
-        _FIGURES.reset(token)
+        var.reset(token)
 
 
-@contextlib.contextmanager
+def capture_figures():
+    """Within the block, :func:`save_figure` also records (file name, figure)
+    in the list this yields."""
+    return _capture(_FIGURES)
+
+
 def capture_tables():
     """Within the block, :func:`format_table` records (header, rows) in the
     list this yields and returns the line ``TABLE_TOKEN.format(index)``
     instead of the text (so a page puts a real table where the text had one)."""
-    got: list = []
-    token = _TABLES.set(got)
-    try:
-        yield got
-    finally:
-        _TABLES.reset(token)
+    return _capture(_TABLES)
 
 
 def check_seed(seed) -> int:

@@ -244,11 +244,33 @@ def test_streaming_bad_samples_change_nothing():
     assert s.state.steps == 0
 
 
-def test_bad_channels():
+_FAMILY = dict(method="euler", order=2, omega=10.0, amplitude=1.0)
+
+
+@pytest.mark.parametrize("make", [lambda **kw: homodiff.SIHD2(h=H, **G, **kw),
+                                  lambda **kw: homodiff.Differentiator(h=H, **_FAMILY, **kw)],
+                         ids=["seeds", "family"])
+def test_bad_channels(make):
+    # one rule for the seeds' and the family's streaming classes: a
+    # non-integer count is refused, never truncated (2.5 used to give 2)
     with pytest.raises(ValueError, match="channels must be positive"):
-        homodiff.SIHD2(h=H, channels=0, **G)
-    with pytest.raises(TypeError, match="channels must be None, an int or a tuple"):
-        homodiff.SIHD2(h=H, channels=2.0, **G)
+        make(channels=0)
+    with pytest.raises(ValueError, match="channels must be positive"):
+        make(channels=(2, 0))
+    for bad in (2.0, 2.5, True, "2", (2, 1.5)):
+        with pytest.raises(TypeError, match="channels must be None, an int or a tuple"):
+            make(channels=bad)
+    out = make(channels=[2, 3]).update(np.ones((2, 3)))
+    velocity = out[1] if isinstance(out, np.ndarray) else out.velocity  # family: z_0 ... z_n
+    assert np.shape(velocity) == (2, 3)
+
+
+@pytest.mark.parametrize("bad, exc", [(0.0, ValueError), (-1e-3, ValueError),
+                                      (math.nan, ValueError), (math.inf, ValueError),
+                                      ("1e-3", TypeError), (True, TypeError)])
+def test_family_streaming_bad_h(bad, exc):
+    with pytest.raises(exc, match="h must be"):
+        homodiff.Differentiator(h=bad, **_FAMILY)
 
 
 # ---------------------------------------------------------------- states

@@ -49,18 +49,11 @@ class Differentiator:
                  channels: Any = None, state: FamilyState | None = None,
                  dtype: Any = np.float64, **params: Any):
         self._dtype = _check_dtype(dtype)
-        if isinstance(h, (bool, np.bool_)) or not isinstance(h, (int, float, np.number)):
-            raise TypeError(f"h must be a real number in (0, inf), got {h!r}")
-        if not (float(h) > 0 and math.isfinite(float(h))):
-            raise ValueError(f"h must be finite and in (0, inf), got {h!r}")
-        self._h = float(h)
+        # h and channels by the rules of the seeds' streaming classes (one
+        # check for both: channels=2.5 is refused, not truncated)
+        self._h = _check_h(h)
         self._params = resolve(method, order=order, **params)
-        if channels is None:
-            ch: tuple[int, ...] = ()
-        else:
-            ch = (int(channels),) if np.ndim(channels) == 0 else tuple(int(c) for c in channels)
-            if any(c < 1 for c in ch):
-                raise ValueError(f"channels must be positive, got {channels!r}")
+        ch = _channel_shape(channels) or ()
         self._channels = ch
         C = math.prod(ch)
         self._bank = new_bank(self._params.row(self._h)[None, :].repeat(C, 0), self._dtype)

@@ -231,6 +231,31 @@ def test_family_methods_read_a_pandas_time_index_as_t():
 
 
 @needs_pandas
+def test_a_mixed_cascade_reads_and_returns_pandas():
+    # a cascade with family stages starts like every batch call: the time
+    # index is t, the outputs come back as the Series' / DataFrame's kind
+    # (it raised "needs the sampling period h" and returned numpy)
+    n = 150
+    idx = pd.date_range("2024-01-01", periods=n, freq="1ms")
+    y = signal(n, channels=(2,), h=1e-3)
+    st = [dict(method="sihd2", **GAINS["sihd2"]), dict(method="euler", order=2, L=5.0)]
+    ref = homodiff.cascade(y, t=idx.to_numpy(), stages=st)
+    r = homodiff.cascade(pd.Series(y[0], index=idx, name="x"), stages=st)
+    assert len(r.derivatives) == 4
+    for got, want in zip(r.derivatives, ref.derivatives):
+        assert isinstance(got, pd.Series) and got.name == "x" and got.index.equals(idx)
+        assert same(got.to_numpy(), want[0])
+    df = pd.DataFrame(y.T, index=idx, columns=["a", "b"])
+    c = homodiff.cascade(df, stages=st)
+    assert isinstance(c.acceleration, pd.DataFrame) and list(c.acceleration.columns) == ["a", "b"]
+    assert same(c.acceleration.to_numpy().T, ref.acceleration)
+    with pytest.raises(TypeError, match=r"^cascade\(\) needs the sampling period h"):
+        homodiff.cascade(y, stages=st)
+    with pytest.raises(TypeError, match=r"^cascade\(\) takes either h or t"):
+        homodiff.cascade(y, 1e-3, t=idx.to_numpy(), stages=st)
+
+
+@needs_pandas
 def test_pandas_without_a_time_index_needs_h_or_t():
     df = pd.DataFrame({"a": np.arange(5.0), "b": np.arange(5.0) * 2})
     with pytest.raises(TypeError, match="index is not a time index"):

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _inputs
 from .params import is_family_call
 
 #: Stages of a cascade with family stages (batch and streaming).
@@ -117,8 +118,12 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any,
     from ..differentiators.batch import differentiate
 
     check_stages(stages, state)
-    if isinstance(y, np.ma.MaskedArray):
-        y = np.ma.filled(y.astype(np.float64), np.nan)
+    # masks and pandas as every batch call reads them (a time index is t;
+    # the outputs go back into y's pandas kind)
+    y, t, axis, wrap = _inputs.prepare(y, h, t, axis, None, "cascade")
+    if (h is None) == (t is None):
+        raise TypeError("cascade() needs the sampling period h or the timestamps t"
+                        if h is None else "cascade() takes either h or t, not both")
     arr = np.asarray(y, dtype=np.float64)
     ax = -1 if axis is None else axis
     rejected = ~np.isfinite(arr)
@@ -144,8 +149,8 @@ def run(y: Any, h: Any, t: Any, axis: Any, state: Any, stages: Any,
         outs.append(d)
         inp = np.where(rejected, np.nan, d[-1])  # rejected by stage 0: by every stage
     derivs = np.stack(derivatives_of(outs))
-    return CascadeResult(position=derivs[0], velocity=derivs[1],
+    return _inputs.wrap_result(CascadeResult(position=derivs[0], velocity=derivs[1],
                          acceleration=derivs[2] if len(derivs) > 2 else None,
                          derivatives=derivs,
                          state=CascadeState(tuple(r.state for r in results)),
-                         stage_results=tuple(results))
+                         stage_results=tuple(results)), wrap)

@@ -131,6 +131,17 @@ def _auto_table(q: dict) -> list[str]:
                    "seeds' SIHD-2 (CRAFT)", "best truth-tuned", "auto s"], body)
 
 
+def _miss_context(r: dict) -> str:
+    """Why a miss may not be winnable: how far the best seeds' set is from the
+    best any method reaches tuned on the truth, and what SIDL's set is."""
+    gap = 100 * (r["seeds_best"] / r["best_truth_tuned"] - 1)
+    what = (" (SIDL from its default start stays at its backward-difference fixed "
+            "point, docs/methods.md: this set is a plain backward difference)"
+            if r["seeds_best_method"] == "sidl" else "")
+    return (f"; that set{what} is {gap:.1f} % above the best truth-tuned set of the "
+            f"methods tuned here ({_f(r['best_truth_tuned'])}), so no tuner can beat it by more")
+
+
 def quality_values(q: dict) -> dict:
     """The figures the page quotes from the quality section."""
     seeds = [m for m in _methods(q["rows"]) if "@" not in m]
@@ -177,7 +188,7 @@ def _quality(q: dict) -> list[str]:
     out += _auto_table(q)
     miss = "; ".join(f"{r['problem']}: {_f(r['no_truth'])} against {_f(r['seeds_best'])} "
                      f"({r['seeds_best_method']}), {100 * (r['no_truth'] / r['seeds_best'] - 1):.1f} %"
-                     " worse" for r in v["misses"])
+                     " worse" + _miss_context(r) for r in v["misses"])
     out += ["", f"Better than the best of the seeds' fixed gains on **{v['wins']} of "
             f"{v['problems']}** problems ({v['classic_wins']} of {v['classic_n']} classic), "
             f"better than the seeds' SIHD-2 (CRAFT) set on {v['wins_craft']} of "

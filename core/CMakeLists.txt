@@ -74,7 +74,8 @@ set(HOMODIFF_SOURCES
   src/group.c
   src/family_common.c
   src/family.c
-  src/linear.c)
+  src/linear.c
+  src/offline.c)
 
 # libm, declared as a dependency (also when cross-compiling, where
 # find_library may not see the target's libm): every C compiler but MSVC's
@@ -127,6 +128,7 @@ if(HOMODIFF_INSTALL)
     RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(FILES include/homodiff/homodiff.h include/homodiff/homodiff_flavour.h
                 include/homodiff/homodiff_family.h include/homodiff/linear.h
+                include/homodiff/offline.h
           DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/homodiff)
   install(EXPORT homodiffTargets NAMESPACE homodiff:: DESTINATION ${HOMODIFF_CMAKEDIR})
   configure_package_config_file(cmake/homodiffConfig.cmake.in

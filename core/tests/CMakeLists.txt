@@ -11,7 +11,8 @@ set(HOMODIFF_TESTS
   test_multi
   test_vpow
   test_family
-  test_linear)
+  test_linear
+  test_offline)
 set(HOMODIFF_VECTORS "${CMAKE_CURRENT_SOURCE_DIR}/../../tests/vectors/reference.txt"
     CACHE FILEPATH "Reference vectors written by tests/vectors/generate.py")
 foreach(t IN LISTS HOMODIFF_TESTS)

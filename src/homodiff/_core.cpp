@@ -38,6 +38,7 @@
 
 extern "C" {
 #include "homodiff/homodiff.h"
+#include "homodiff/offline.h"
 }
 
 namespace nb = nanobind;
@@ -106,6 +107,8 @@ struct Fl;
         static constexpr auto cascade_step_dt = &hd_cascade_##S_##_step_dt;            \
         static constexpr auto cascade_process = &hd_cascade_##S_##_process;            \
         static constexpr auto cascade_process_dt = &hd_cascade_##S_##_process_dt;      \
+        static constexpr auto diff_offline = &hd_offline_diff_##S_##_backward;         \
+        static constexpr auto cascade_offline = &hd_offline_cascade_##S_##_backward;   \
     };
 HD_BIND_FLAVOUR(double, f64)
 HD_BIND_FLAVOUR(float, f32)
@@ -300,6 +303,28 @@ public:
         T buf[HD_CASCADE_MAX_STAGES + 1];
         step_one(st_[0], static_cast<T>(y), static_cast<T>(dt), true, buf);
         return pack(buf);
+    }
+
+    // The offline mode's backward pass fused with the combination of the two
+    // passes (homodiff/offline.h; docs/methods.md, "Offline mode"): y (C, n)
+    // read from its last sample to its first by the channels' states (carried
+    // on), fwd (K, C, n) the forward pass's outputs, overwritten in place by
+    // D = mf F + mb R at each sample (mf, mb (K, K)); GIL released. Returns the
+    // core's status (HD_OK: every sample accepted).
+    int offline_backward(YArr y, CArr2T<T> mf, CArr2T<T> mb, OArr fwd) {
+        const size_t C = check_block(y, fwd);
+        const size_t n = y.shape(1), K = outputs();
+        if (mf.shape(0) != K || mf.shape(1) != K || mb.shape(0) != K || mb.shape(1) != K)
+            throw nb::value_error("offline_backward: mf and mb must be (outputs, outputs)");
+        if (C == 0 || n == 0) return HD_OK;
+        const std::vector<T *> rows = split(fwd.data(), C, n);
+        const T *yp = y.data(), *a = mf.data(), *b = mb.data();
+        const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
+        nb::gil_scoped_release release;
+        if constexpr (Kind<S>::cascade)
+            return Fl<T>::cascade_offline(st_.data(), C, yp, cs, a, b, rows.data(), cs, n);
+        else
+            return Fl<T>::diff_offline(st_.data(), C, yp, cs, a, b, rows.data(), cs, n);
     }
 
     // Saved state: reals (4, C*K) = z1, z2, eps, gap and counts (6, C*K) =
@@ -502,6 +527,11 @@ void bind_bank(nb::module_ &m, const char *name, const char *doc) {
         .def("step1", &B::step1, nb::arg("y"), "One channel, one sample -> K+1 floats.")
         .def("step1_dt", &B::step1_dt, nb::arg("y"), nb::arg("dt"),
              "One channel, one sample with period dt -> K+1 floats.")
+        .def("offline_backward", &B::offline_backward, nb::arg("y"), nb::arg("mf"),
+             nb::arg("mb"), nb::arg("fwd").noconvert(),
+             "The offline backward pass over y (C, n) from its end, fused with the "
+             "combination: fwd (K, C, n) <- mf F + mb R in place (homodiff/offline.h); "
+             "GIL released; returns the core's status.")
         .def("dump", &B::dump, nb::arg("reals").noconvert(), nb::arg("counts").noconvert(),
              "Copies the C states into reals (4, C*K: z1, z2, eps, gap) and counts "
              "(6, C*K: started, steps, inside_sd, inside_sd2, rejected, saturated).")

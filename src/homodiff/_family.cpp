@@ -33,6 +33,7 @@
 
 extern "C" {
 #include "homodiff/homodiff.h"
+#include "homodiff/offline.h"
 }
 
 namespace nb = nanobind;
@@ -71,6 +72,7 @@ struct NFl;
         static constexpr auto step_dt = &hd_ndiff_##S_##_step_dt;                      \
         static constexpr auto multi = &hd_ndiff_##S_##_process_multi;                  \
         static constexpr auto multi_dt = &hd_ndiff_##S_##_process_multi_dt;            \
+        static constexpr auto offline = &hd_offline_ndiff_##S_##_backward;             \
     };
 HD_BIND_NFLAVOUR(double, f64)
 HD_BIND_NFLAVOUR(float, f32)
@@ -173,6 +175,23 @@ struct FamilyBank {
         check_out(out, n);
         nb::gil_scoped_release release;
         return run(y.data(), h.data(), out.data(), n, threads);
+    }
+    // The offline backward pass fused with the combination (homodiff/offline.h),
+    // as the seeds' banks' offline_backward: y (C, n) from its end, fwd (K, C, n)
+    // <- mf F + mb R in place; every channel of the order rows - 1.
+    int offline_backward(const YArr &y, const CArr2T<T> &mf, const CArr2T<T> &mb, OArr fwd) {
+        check_y(y);
+        const size_t n = y.shape(1), C = s.size();
+        check_out(fwd, n);
+        if (mf.shape(0) != rows || mf.shape(1) != rows || mb.shape(0) != rows ||
+            mb.shape(1) != rows)
+            throw nb::value_error("offline_backward: mf and mb must be (rows, rows)");
+        if (C == 0 || n == 0) return HD_OK;
+        T *ptr[HD_MAX_STATES] = {nullptr};
+        for (unsigned j = 0; j < rows; ++j) ptr[j] = fwd.data() + j * C * n;
+        const ptrdiff_t cs = static_cast<ptrdiff_t>(n);
+        nb::gil_scoped_release release;
+        return F::offline(s.data(), C, y.data(), cs, mf.data(), mb.data(), ptr, cs, n);
     }
     // One sample of every channel: y (C,), out (K, C).
     int step(const HArr &y, OArr2x out, double dt, bool use_dt) {
@@ -289,6 +308,8 @@ void bind_family_bank(nb::module_ &m, const char *name, const char *doc) {
         .def("step_dt",
              [](B &b, const HArr &y, double dt, OArr2x out) { return b.step(y, out, dt, true); },
              nb::arg("y"), nb::arg("dt"), nb::arg("out").noconvert())
+        .def("offline_backward", &B::offline_backward, nb::arg("y"), nb::arg("mf"),
+             nb::arg("mb"), nb::arg("fwd").noconvert())
         .def("dump", &B::dump, nb::arg("reals").noconvert(), nb::arg("counts").noconvert())
         .def("load", &B::load, nb::arg("reals"), nb::arg("counts"));
 }

@@ -221,6 +221,24 @@ class Combination:
     def equal(self) -> bool:
         return self.weights is None
 
+    def constant_matrices(self, k: int, tau_f: Any = None, tau_b: Any = None
+                          ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(M_f, M_b) (K x K) when this combination is, at every sample of a
+        block whose periods are ``tau_f``/``tau_b`` (scalars), the same
+        linear map ``D = M_f F + M_b R`` of the forward outputs and of the
+        backward pass's own ones (its signs and shifts folded in); None when
+        it is not (per-sample periods). :class:`TwoPass`'s fused backward
+        pass reads it: a kind that is not such a map must return None."""
+        if np.ndim(tau_f) != 0 or np.ndim(tau_b) != 0:
+            return None
+        if self.weights is None:
+            return _equal_matrices(k)
+        wf, wb = self.weights
+        sd = np.diag(signs(k))
+        mf = wf @ taylor_matrix(k, -float(tau_f or 0.0)) if self.predicts else wf
+        mb = (wb @ taylor_matrix(k, float(tau_b or 0.0)) if self.predicts else wb) @ sd
+        return mf, mb
+
     def __call__(self, fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
                  finite: bool = False, tau_f: Any = None, tau_b: Any = None) -> np.ndarray:
         """The combination of a block (K, C, m) (``out`` may be ``fwd``);
@@ -230,12 +248,10 @@ class Combination:
             return combine(fwd, bwd, out=out, finite=finite)
         wf, wb = self.weights
         k = fwd.shape[0]
-        sd = np.diag(signs(k))
         if np.ndim(tau_f) == 0 and np.ndim(tau_b) == 0:
             # one period throughout: shift and signs folded into two constant
             # matrices, D = M_f F + M_b R (no temporaries of the passes)
-            mf = wf @ taylor_matrix(k, -float(tau_f or 0.0)) if self.predicts else wf
-            mb = (wb @ taylor_matrix(k, float(tau_b or 0.0)) if self.predicts else wb) @ sd
+            mf, mb = self.constant_matrices(k, tau_f, tau_b)
             # in place only when no sample needs the fill below (it reads F)
             res = (out if finite and out is not None and out.flags.c_contiguous
                    and not np.shares_memory(out, bwd) else np.empty(fwd.shape))
@@ -398,7 +414,7 @@ def combine(fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
         res = out
     # one native pass, 0.5 F_i + (+-0.5) R_i: the same bits as (F_i +- R_i) / 2
     # (scaling by 1/2 is exact), as the careful path above computes them
-    _native_combine(0.5 * np.eye(k), 0.5 * np.diag(signs(k)), fwd, bwd, res)
+    _native_combine(*_equal_matrices(k), fwd, bwd, res)
     if out is not None and res is not out:
         out[...] = res
         return out
@@ -407,6 +423,11 @@ def combine(fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
 
 #: Outputs the binding's combination takes (the family's order 7 + 1).
 NATIVE_MAX_OUTPUTS = 8
+
+
+def _equal_matrices(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(M_f, M_b) of the equal weights, ``D_i = 0.5 F_i + (+-0.5) R_i``."""
+    return 0.5 * np.eye(k), 0.5 * np.diag(signs(k))
 
 
 def _native_combine(mf: np.ndarray, mb: np.ndarray, fwd: np.ndarray, bwd: np.ndarray,
@@ -472,6 +493,46 @@ def _reflect(yb: np.ndarray, tb: Any):
 
 # ------------------------------------------------------------ the engine
 
+class _PassAgain:
+    """A record pass of a :class:`TwoPass` with lazy health: its result is
+    not kept (the combination overwrites the forward outputs in place; the
+    fused backward pass stores none), so the pass is run again from its
+    start state when its health is first read. The core is deterministic:
+    the same samples from the same state give the same outputs bit for bit,
+    hence the pass's own health (tested against the eager health)."""
+
+    def __init__(self, step: Callable, y: np.ndarray, t: Any, state: Any):
+        self.step, self.y, self.t, self.state = step, y, t, state
+
+    @property
+    def diagnostics(self):
+        self.step(self.y, self.t, self.state)
+        return self.step.last["result"].diagnostics
+
+
+def _backward_bank(st: Any, channels: int):
+    """A native bank of ``channels`` channels holding the state ``st`` of a
+    pass with a nominal period (homodiff._core; the one :func:`stepper`'s
+    calls make and load), or None for a kind without one here (a cascade of
+    family stages, a float32 state)."""
+    from .differentiators.state import State
+    from .family.state import FamilyState
+    if getattr(st, "dtype", None) != "float64":
+        return None
+    if isinstance(st, State):
+        from .differentiators.bank import _load, _new_bank
+        bank = _new_bank(st.kind, st.stages, st.h, channels)
+        _load(bank, st)
+        return bank
+    if isinstance(st, FamilyState):
+        from .family.batch import new_bank
+        from .family.state import pack
+        bank = new_bank(st.params.row(st.h)[None, :].repeat(channels, axis=0), _F64)
+        bank.load(*pack(st))
+        return bank
+    return None
+
+
 class TwoPass:
     """The offline estimate of one causal method over a source of samples.
 
@@ -490,44 +551,24 @@ class TwoPass:
         #: per pass ("forward", "backward"): the health of its record chunks
         #: (HEALTH_FIELDS, merged over chunks by :func:`merge_health`)
         self.health: dict[str, dict | None] = {"forward": None, "backward": None}
-        #: ``lazy_health``: the passes' results are kept (``results``) and
-        #: their health is computed only when asked (:func:`offline_health`),
-        #: as a causal result's; the combination then writes a new array, so
-        #: that the forward outputs stay what the health reads. For one chunk
-        #: only (the kept results hold their outputs).
+        #: ``lazy_health``: the health is computed only when asked
+        #: (:func:`offline_health`), as a causal result's: ``results`` keeps
+        #: the warm-ups' results and, for each record pass, what runs it again
+        #: (:class:`_PassAgain`: its outputs are overwritten by the
+        #: combination or, fused, never stored). For one chunk only.
         self.lazy = bool(lazy_health)
         self.results: list = []
+        #: True once the backward pass ran fused with the combination in the
+        #: core (:meth:`_fused_backward`), False for the generic path.
+        self.fused = False
 
-    def _keep_forward_health(self, y: np.ndarray) -> None:
-        """Before the combination overwrites the forward outputs in place:
-        the forward record result kept for a lazy health gets copies of the
-        outputs its health reads (z_1 ... z_K, docs/methods.md, Offline
-        mode; ``_health_src`` = (data, periods, outputs) of a causal result).
-        The copy goes into the buffer of the backward pass's reversed input
-        when it fits (no new memory to fault in), whose health then reads
-        the same samples as a reversed view of ``y`` (the record)."""
-        fwd = [r for w, r in self.results if w == "forward"]
-        bwd = [r for w, r in self.results if w == "backward"]
-        src = fwd[-1].__dict__.get("_health_src") if fwd else None
-        if src is None:
+    def _note_health(self, which: str, again: tuple | None = None) -> None:
+        """The health of the step just run (``which`` pass); ``again``: the
+        (samples, times, start state) of a record pass, which a lazy health
+        runs again instead of keeping its result."""
+        if self.lazy and again is not None:
+            self.results.append((which, _PassAgain(self.step, *again)))
             return
-        x, dt, views = src
-        spare = None
-        bsrc = bwd[-1].__dict__.get("_health_src") if bwd else None
-        if bsrc is not None and len(views) == 2:
-            xb = bsrc[0]
-            if (isinstance(xb, np.ndarray) and xb.shape == views[1].shape
-                    and xb.shape == y.shape and xb.flags.c_contiguous and xb.flags.owndata):
-                bwd[-1].__dict__["_health_src"] = (y[:, ::-1],) + tuple(bsrc[1:])
-                spare = xb
-        if spare is not None:
-            np.copyto(spare, views[1])
-            kept = (spare,)
-        else:
-            kept = tuple(np.array(v) for v in views[1:])
-        fwd[-1].__dict__["_health_src"] = (x, dt, (views[0],) + kept)
-
-    def _note_health(self, which: str) -> None:
         res = getattr(self.step, "last", {}).get("result")
         if res is None:
             return
@@ -556,8 +597,9 @@ class TwoPass:
         for a in range(0, n, c):
             b = min(n, a + c)
             y, t = self.src.read(a, b)
-            d, st = self.step(y, t, st)
-            self._note_health("forward")
+            d, st_next = self.step(y, t, st)
+            self._note_health("forward", (y, t, st))
+            st = st_next
             self.store.write(a, d)
         self.last_state = st
         # backward: the record reversed in time (t -> -t), chunks from the end
@@ -569,18 +611,60 @@ class TwoPass:
             _, st = self.step(y_ext, t_ext, None)
             self._note_health("backward")
         comb = getattr(self.step, "combination", EQUAL)
+        if self._fused_backward(comb, st):
+            return
         for b in range(n, 0, -c):
             a = max(0, b - c)
             y, t = self.src.read(a, b)
-            d, st = self.step(y[:, ::-1], None if t is None else -t[::-1], st)
-            self._note_health("backward")
+            y_rev, t_rev = y[:, ::-1], None if t is None else -t[::-1]
+            d, st_next = self.step(y_rev, t_rev, st)
+            self._note_health("backward", (y_rev, t_rev, st))
+            st = st_next
             fwd = self.store.read(a, b)
-            taus = ({} if comb.equal or not comb.predicts else
-                    self._periods(a, b, getattr(self.step, "h", None)))
-            if self.lazy:
-                self._keep_forward_health(y)
             self.store.write(a, comb(fwd, d[:, :, ::-1], out=fwd,
-                                     finite=bool(np.isfinite(y.sum())), **taus))
+                                     finite=bool(np.isfinite(y.sum())),
+                                     **self._taus(comb, a, b)))
+
+    def _taus(self, comb: Any, a: int, b: int) -> dict:
+        """The periods ``comb`` reads for samples a ... b-1 (a predicting
+        scheme's shift: :meth:`_periods`), as its keywords."""
+        if comb.equal or not getattr(comb, "predicts", False):
+            return {}
+        return self._periods(a, b, getattr(self.step, "h", None))
+
+    def _fused_backward(self, comb: Any, st: Any) -> bool:
+        """The backward pass over the whole record fused with the
+        combination, in the core (homodiff/offline.h): the record read from
+        its last sample in place (no reversed copy), the combination written
+        over the forward outputs sample by sample (no backward outputs
+        stored), bitwise the generic path's (tested). Where it applies: one
+        chunk with the lazy health (which runs the pass again), a uniform
+        period, every sample finite (the generic path fills a pass's missing
+        estimates from the other), a combination that is one constant
+        linear map (``constant_matrices``), the store's outputs one float64
+        array and a native bank for the state (``_backward_bank``). Returns
+        False, having done nothing, where it does not."""
+        n = self.src.rows
+        matrices = getattr(comb, "constant_matrices", None)
+        if not self.lazy or self.chunk < n or st is None or matrices is None:
+            return False
+        y, t = self.src.read(0, n)
+        fwd = self.store.read(0, n)
+        if (t is not None or not isinstance(fwd, np.ndarray) or fwd.dtype != _F64
+                or not fwd.flags.c_contiguous or not fwd.flags.writeable
+                or fwd.shape[0] > NATIVE_MAX_OUTPUTS or np.shares_memory(fwd, y)):
+            return False
+        mats = matrices(fwd.shape[0], **self._taus(comb, 0, n))
+        if mats is None or not np.isfinite(y.sum()):
+            return False
+        bank = _backward_bank(st, y.shape[0])
+        if bank is None:
+            return False
+        mf, mb = (np.ascontiguousarray(x, dtype=_F64) for x in mats)
+        bank.offline_backward(np.ascontiguousarray(y, dtype=_F64), mf, mb, fwd)
+        self._note_health("backward", (y[:, ::-1], None, st))
+        self.fused = True
+        return True
 
     def _periods(self, a: int, b: int, h: Any) -> dict:
         """The periods of samples a ... b-1 in each pass: forwards

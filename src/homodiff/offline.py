@@ -110,13 +110,17 @@ class Spool:
 
 
 class ArrayStore:
-    """Outputs held in memory, (K, C, n)."""
+    """Outputs held in memory, (K, C, n); ``outputs`` None: K of the first
+    block written."""
 
-    def __init__(self, outputs: int, channels: int, rows: int):
-        self.rows = rows
-        self.a = np.empty((outputs, channels, rows), dtype=np.float64)
+    def __init__(self, outputs: int | None, channels: int, rows: int):
+        self.rows, self.channels = rows, channels
+        self.a = None if outputs is None else np.empty((outputs, channels, rows),
+                                                       dtype=np.float64)
 
     def write(self, a: int, d: np.ndarray) -> None:
+        if self.a is None:
+            self.a = np.empty((d.shape[0], self.channels, self.rows), dtype=np.float64)
         if a == 0 and d.shape == self.a.shape and d.dtype == _F64 and d.flags.writeable:
             self.a = d  # the whole record in one block: kept, not copied
         elif not np.shares_memory(d, self.a):  # (combined in place: already there)
@@ -807,8 +811,7 @@ def run_offline(fn: Callable, y: Any, h: Any, t: Any, axis: Any, state: Any, out
     tt = None if t is None else _relative_time(t, n)
     step = stepper(fn, h, kwargs, tuple(chan))
     src = ArraySource(y2, tt)
-    probe, _ = step(y2[:, :1], None if tt is None else tt[:1], None)  # outputs, checks
-    store = ArrayStore(probe.shape[0], y2.shape[0], n)
+    store = ArrayStore(None, y2.shape[0], n)  # K: the forward pass's
     eng = TwoPass(step, src, store, n, lazy_health=True)
     eng.run()
     d = store.a.reshape((store.a.shape[0],) + chan + (n,))

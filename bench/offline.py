@@ -16,7 +16,9 @@ the homogeneity problems (outliers, slowquant, vjump) against every peer
 (target: homodiff better).
 
 Cost: seconds per sample of the offline mode against the causal one for
-the same method and parameters (target <= 2.5x), N samples in one call.
+the same method and parameters (target <= 2.5x), N samples in one call,
+in wall and CPU time; for COST_CASES and for the same methods tuned
+offline on the cost signal (TUNED_COST_METHODS).
 
 Memory: the peak resident memory of ``homodiff run --offline`` over Parquet
 files of increasing length with the default chunk, each run in its own
@@ -176,25 +178,57 @@ COST_CASES = (
 )
 
 
-def cost(n: int, reps: int) -> list[dict]:
-    import homodiff
+#: The cost cases' methods again with parameters from ``homodiff.tune(...,
+#: causal=False)`` on the first TUNE_ROWS samples of the cost signal (the
+#: cases above are the seeds' figures or the issue's first choices: E2D
+#: diverges with them and SIHD-2 sits in its cheapest path).
+TUNED_COST_METHODS = (("sihd2", {}), ("e2d", {}), ("sihd", {"order": 2}),
+                      ("taylor", {"order": 3}), ("filtering", {"order": 2}))
+TUNE_ROWS = 20_000
+
+
+def cost_signal(n: int) -> tuple[np.ndarray, float]:
     rng = np.random.default_rng(0)
     h = 1e-3
-    y = np.sin(np.arange(n) * h) + 1e-3 * rng.standard_normal(n)
+    return np.sin(np.arange(n) * h) + 1e-3 * rng.standard_normal(n), h
+
+
+def tuned_cost_cases(smoke: bool) -> list[tuple[str, dict]]:
+    import homodiff
+    y, h = cost_signal(min(TUNE_ROWS, 2_000 if smoke else TUNE_ROWS))
     out = []
-    for name, kw in COST_CASES:
-        best = {}
-        for causal in (True, False):
-            homodiff.differentiate(y[:1000], h, causal=causal, **kw)  # warm-up
-            ts = []
-            for _ in range(reps):
-                t0 = time.perf_counter()
+    for method, extra in TUNED_COST_METHODS:
+        p = dict(homodiff.tune(y, h, method=method, causal=False, **extra).params)
+        name = f"family {method} n={extra['order']}" if extra else f"{method} (seeds)"
+        out.append((f"{name}, tuned", p))
+    return out
+
+
+def cost(n: int, reps: int, cases=COST_CASES) -> list[dict]:
+    """Per case: the best of ``reps`` calls, causal and offline alternately,
+    in wall time and in the thread's CPU time (the latter moves less with
+    the other processes of a shared machine)."""
+    import homodiff
+    y, h = cost_signal(n)
+    out = []
+    for name, kw in cases:
+        best, cpu = {}, {}
+        homodiff.differentiate(y[:1000], h, causal=True, **kw)  # warm-up
+        homodiff.differentiate(y[:1000], h, causal=False, **kw)
+        for _ in range(reps):
+            for causal in (True, False):
+                t0, c0 = time.perf_counter(), time.thread_time()
                 homodiff.differentiate(y, h, causal=causal, **kw)
-                ts.append(time.perf_counter() - t0)
-            best[causal] = min(ts)
-        out.append({"method": name, "n": n, "causal_ns_per_sample": 1e9 * best[True] / n,
+                c1, t1 = time.thread_time(), time.perf_counter()
+                best[causal] = min(best.get(causal, math.inf), t1 - t0)
+                cpu[causal] = min(cpu.get(causal, math.inf), c1 - c0)
+        out.append({"method": name, "n": n, "params": kw,
+                    "causal_ns_per_sample": 1e9 * best[True] / n,
                     "offline_ns_per_sample": 1e9 * best[False] / n,
-                    "ratio": best[False] / best[True]})
+                    "ratio": best[False] / best[True],
+                    "causal_cpu_ns_per_sample": 1e9 * cpu[True] / n,
+                    "offline_cpu_ns_per_sample": 1e9 * cpu[False] / n,
+                    "cpu_ratio": cpu[False] / cpu[True]})
     return out
 
 
@@ -299,15 +333,29 @@ def markdown(res: dict) -> str:
     if "cost" in res:
         o.append(f"## Cost per sample, offline against causal (target <= {COST_TARGET}x)\n")
         la = res.get("cost_loadavg") or res.get("loadavg_start")
-        o.append("One call of `differentiate` on 10^6 samples (10^4 in a smoke run), "
-                 "best of the repetitions, causal and offline alternately"
-                 + (f"; load average {la[0]:.2f} when it started" if la else "") + ".\n")
-        o.append("| method | causal ns/sample | offline ns/sample | ratio | met |\n"
-                 "|---|---|---|---|---|")
-        for r in res["cost"]:
-            o.append(f"| {r['method']} | {r['causal_ns_per_sample']:.1f} | "
-                     f"{r['offline_ns_per_sample']:.1f} | {r['ratio']:.2f} | "
-                     f"{'yes' if r['ratio'] <= COST_TARGET else '**no**'} |")
+        la_end = res.get("cost_loadavg_end")
+        o.append("One call of `differentiate` on 10^6 samples (10^4 in a smoke run) of a "
+                 "noisy sine at h = 1 ms (`bench.offline.cost_signal`), best of the "
+                 "repetitions, causal and offline alternately, in wall time and in the "
+                 "thread's CPU time (which the other processes of a shared machine move "
+                 "less)" + (f"; load average {la[0]:.2f} when it started" if la else "")
+                 + (f", {la_end[0]:.2f} when it ended" if la_end else "") + ".\n")
+        rows = [("", res["cost"])]
+        if res.get("cost_tuned"):
+            rows.append((f"The same methods with parameters from `homodiff.tune(..., "
+                         f"causal=False)` on the first {TUNE_ROWS} samples "
+                         "(`bench.offline.TUNED_COST_METHODS`):\n", res["cost_tuned"]))
+        for intro, table in rows:
+            if intro:
+                o.append("\n" + intro)
+            o.append("| method | causal ns/sample | offline ns/sample | ratio | CPU ratio | met |"
+                     "\n|---|---|---|---|---|---|")
+            for r in table:
+                cr = r.get("cpu_ratio")
+                o.append(f"| {r['method']} | {r['causal_ns_per_sample']:.1f} | "
+                         f"{r['offline_ns_per_sample']:.1f} | {r['ratio']:.2f} | "
+                         + (f"{cr:.2f}" if cr is not None else "-") + " | "
+                         f"{'yes' if r['ratio'] <= COST_TARGET else '**no**'} |")
     if "memory" in res:
         o.append("\n## Memory of `homodiff run --offline` on long files\n")
         o.append("Peak resident memory (ru_maxrss) of one `homodiff run` process over a "
@@ -343,10 +391,15 @@ def main(argv=None) -> int:
                  "loadavg_start": list(os.getloadavg())}
     t0 = time.perf_counter()
     if "cost" in parts:
-        res["cost"] = cost(10_000 if args.smoke else 1_000_000, 2 if args.smoke else 5)
-        for r in res["cost"]:
+        res["cost_loadavg"] = list(os.getloadavg())
+        size, reps = (10_000, 2) if args.smoke else (1_000_000, 5)
+        res["cost"] = cost(size, reps)
+        res["cost_tuned"] = cost(size, reps, tuned_cost_cases(args.smoke))
+        for r in res["cost"] + res["cost_tuned"]:
             print(f"cost {r['method']}: causal {r['causal_ns_per_sample']:.1f} ns/sample, "
-                  f"offline {r['offline_ns_per_sample']:.1f} ns/sample, ratio {r['ratio']:.2f}")
+                  f"offline {r['offline_ns_per_sample']:.1f} ns/sample, ratio {r['ratio']:.2f}"
+                  f" (CPU time: {r['cpu_ratio']:.2f})")
+        res["cost_loadavg_end"] = list(os.getloadavg())
     if "memory" in parts:
         sizes = args.memory_rows or ([20_000, 200_000] if args.smoke
                                      else [1_000_000, 10_000_000])

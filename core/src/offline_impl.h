@@ -20,22 +20,33 @@ HD_OFF_INLINE void HD_L(hd_off_combine_k)(unsigned k, const HD_T *mf, const HD_T
                                              const HD_T *r, size_t rs, HD_T *const *f,
                                              ptrdiff_t fo, size_t m)
 {
+    /* the matrices and row pointers in locals: the stores into f cannot
+     * alias them, so they stay in registers over the block */
+    HD_T a[HD_OFFLINE_MAX_OUTPUTS * HD_OFFLINE_MAX_OUTPUTS];
+    HD_T b[HD_OFFLINE_MAX_OUTPUTS * HD_OFFLINE_MAX_OUTPUTS];
+    HD_T *fr[HD_OFFLINE_MAX_OUTPUTS];
     size_t s;
     unsigned i, j;
+    for (i = 0; i < k * k; ++i) {
+        a[i] = mf[i];
+        b[i] = mb[i];
+    }
+    for (j = 0; j < k; ++j)
+        fr[j] = f[j];
     for (s = 0; s < m; ++s) {
         HD_T fv[HD_OFFLINE_MAX_OUTPUTS], rv[HD_OFFLINE_MAX_OUTPUTS];
         const ptrdiff_t at = fo - (ptrdiff_t)s;
         for (j = 0; j < k; ++j) {
-            fv[j] = f[j][at];
+            fv[j] = fr[j][at];
             rv[j] = r[j * rs + s];
         }
         for (i = 0; i < k; ++i) {
             HD_T acc = HD_C(0.0);
             for (j = 0; j < k; ++j)
-                acc += mb[i * k + j] * rv[j];
+                acc += b[i * k + j] * rv[j];
             for (j = 0; j < k; ++j)
-                acc += mf[i * k + j] * fv[j];
-            f[i][at] = acc;
+                acc += a[i * k + j] * fv[j];
+            fr[i][at] = acc;
         }
     }
 }

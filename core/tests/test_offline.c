@@ -63,11 +63,39 @@ static void ref_combine(unsigned k, size_t c, size_t n)
         }
 }
 
-static void reversed_channel(size_t c, size_t n)
+/* The reference of channel c: its record reversed, run by ``run`` (the
+ * public process call of the kind) from ``state`` into g_r, combined. */
+typedef hd_status (*run_fn)(void *state, const double *yr);
+static double *g_out[K_MAX]; /* g_r's rows, the outputs of run */
+
+static void reference(unsigned k, size_t c, run_fn run, void *state)
 {
-    size_t k;
-    for (k = 0; k < n; ++k)
-        g_yr[k] = g_y[c * STRIDE + n - 1 - k];
+    size_t i;
+    for (i = 0; i < N; ++i)
+        g_yr[i] = g_y[c * STRIDE + N - 1 - i];
+    for (i = 0; i < K_MAX; ++i)
+        g_out[i] = g_r[i];
+    run(state, g_yr);
+    ref_combine(k, c, N);
+}
+
+static hd_status run_diff(void *s, const double *yr)
+{
+    return hd_diff_f64_process((hd_diff_f64 *)s, yr, g_out[0], g_out[1], N);
+}
+
+static hd_status run_cascade(void *s, const double *yr)
+{
+    return hd_cascade_f64_process((hd_cascade_f64 *)s, yr, g_out, N);
+}
+
+static hd_status run_ndiff(void *s, const double *yr)
+{
+    hd_ndiff_f64 *d = (hd_ndiff_f64 *)s;
+    unsigned i;
+    for (i = d->p.order + 1; i < K_MAX; ++i)
+        g_out[i] = 0;
+    return hd_ndiff_f64_process(d, yr, g_out, N);
 }
 
 /* g_d back to the forward outputs g_f. */
@@ -144,16 +172,11 @@ static void check_diff(hd_method m, long nan_at)
     make_matrices(2);
     make_forward(2);
     for (c = 0; c < NC; ++c) {
-        double *out[2];
         ref[c] = fused[c] = diff_state(m, c);
         /* a started state (the warm-up of the caller) */
         hd_diff_f64_set_state(&ref[c], g_y[c * STRIDE + N - 1], 0.2, 0.0);
         fused[c] = ref[c];
-        reversed_channel(c, N);
-        out[0] = g_r[0];
-        out[1] = g_r[1];
-        hd_diff_f64_process(&ref[c], g_yr, out[0], out[1], N);
-        ref_combine(2, c, N);
+        reference(2, c, run_diff, &ref[c]);
     }
     /* one call, all channels side by side */
     st = hd_offline_diff_f64_backward(fused, NC, g_y, STRIDE, g_mf, g_mb, rows_at(2, 0), STRIDE,
@@ -189,7 +212,6 @@ static void check_cascade(unsigned stages)
 {
     hd_params_f64 p[HD_CASCADE_MAX_STAGES];
     hd_cascade_f64 fused[3], ref[3];
-    double *out[HD_CASCADE_MAX_STAGES + 1];
     const unsigned k = stages + 1;
     unsigned j;
     size_t c;
@@ -200,14 +222,10 @@ static void check_cascade(unsigned stages)
     make_signal(-1);
     make_matrices(k);
     make_forward(k);
-    for (j = 0; j < k; ++j)
-        out[j] = g_r[j];
     for (c = 0; c < 3; ++c) {
         CHECK(hd_cascade_f64_init(&ref[c], p, stages) == HD_OK, "cascade init");
         fused[c] = ref[c];
-        reversed_channel(c, N);
-        hd_cascade_f64_process(&ref[c], g_yr, out, N);
-        ref_combine(k, c, N);
+        reference(k, c, run_cascade, &ref[c]);
     }
     st = hd_offline_cascade_f64_backward(fused, 3, g_y, STRIDE, g_mf, g_mb, rows_at(k, 0),
                                          STRIDE, N);
@@ -257,23 +275,17 @@ static int same_ndiff(const hd_ndiff_f64 *a, const hd_ndiff_f64 *b)
 static void check_family(hd_scheme s, unsigned order, long nan_at)
 {
     hd_ndiff_f64 fused[2], ref[2];
-    double *out[HD_MAX_STATES];
     const unsigned k = order + 1;
-    unsigned j;
     size_t c;
     hd_status st;
     char what[80];
     make_signal(nan_at);
     make_matrices(k);
     make_forward(k);
-    for (j = 0; j < HD_MAX_STATES; ++j)
-        out[j] = j < k ? g_r[j] : 0;
     for (c = 0; c < 2; ++c) {
         ref[c] = family_state(s, order);
         fused[c] = ref[c];
-        reversed_channel(c, N);
-        hd_ndiff_f64_process(&ref[c], g_yr, out, N);
-        ref_combine(k, c, N);
+        reference(k, c, run_ndiff, &ref[c]);
     }
     st = hd_offline_ndiff_f64_backward(fused, 2, g_y, STRIDE, g_mf, g_mb, rows_at(k, 0),
                                        STRIDE, N);

@@ -38,7 +38,9 @@ forward pass over chunks in order, the backward pass over chunks from the
 end with each chunk reversed, the combination written in place. Both passes
 carry the state over chunks (bitwise the same as one pass), and the
 extension and the combination are per sample, so the result does not
-depend on the chunk size (tested).
+depend on the chunk size (tested). For a whole record in memory with one
+period, the backward pass runs in the core fused with the combination
+(:meth:`TwoPass._fused_backward`, core/src/offline.c), bitwise the same.
 """
 from __future__ import annotations
 

@@ -91,7 +91,7 @@ def _targets(res):
                                     + ")")])
         for dt in ("float64", "float32"):
             r = _med(c["floors"][f"bd_over_stream/{dt}"])
-            rows.append([f"C bd {dt}: memory-bound (large n, / read-1-write-2 stream floor)",
+            rows.append([f"C bd {dt}: memory-bound, large n / read-1-write-2 stream floor ≤ 1.5",
                          num(r), _ok(r <= 1.5)])
     for b in res.get("batch", []):
         if "ratio_python_over_c_fresh" in b:

@@ -35,24 +35,20 @@ DOMAIN = "an order or a range of orders, not a figure"
 # (figure as typed, reason), in the order of the notes.
 HAND_TYPED = [
     ("1–5", DOMAIN), ("1.5", TARGET), ("0.9", SETTING), ("1–7", DOMAIN),
-    # hot path before / after (session's micro-benchmarks)
-    ("1.52", SEPARATE), ("1.80", SEPARATE), ("1.55–1.70", SEPARATE), ("2–4", DOMAIN),
-    ("1.61–1.93", SEPARATE), ("2–5", DOMAIN), ("1.19", SEPARATE), ("1.57", SEPARATE),
-    ("1.65", SEPARATE), ("1.88", SEPARATE), ("1.24", SEPARATE), ("1.29", SEPARATE),
-    ("1.25", SEPARATE),
-    # the filtering hot path, before / after (a separate, loaded run)
-    ("0–3", DOMAIN), ("1–5", DOMAIN), ("1.94–3.49", SEPARATE), ("1.13–2.14", SEPARATE),
-    ("1.87–5.38", SEPARATE), ("0.95–2.26", SEPARATE), ("63–138", SEPARATE),
-    ("20–30", SEPARATE),
+    # hot path before / after (micro-benchmarks of 15 Dec, the Intel machine)
+    ("15", SEPARATE), ("1.52", SEPARATE), ("1.80", SEPARATE), ("1.55–1.70", SEPARATE),
+    ("2–4", DOMAIN), ("1.61–1.93", SEPARATE), ("2–5", DOMAIN), ("1.19", SEPARATE),
+    ("1.57", SEPARATE), ("1.65", SEPARATE), ("1.88", SEPARATE), ("1.24", SEPARATE),
+    ("1.29", SEPARATE), ("1.25", SEPARATE), ("15", SEPARATE),
+    ("0–3", DOMAIN),
     ("1.5", TARGET),
-    ("25.6", SEPARATE), ("18.4", SEPARATE),                   # own float power vs powf
-    ("30", SEPARATE), ("25", SEPARATE), ("13", SEPARATE),     # earlier runs
+    ("13", SEPARATE), ("13", SEPARATE), ("25.6", SEPARATE), ("18.4", SEPARATE),  # perf; own float power vs powf
     ("1.5", TARGET),
-    ("4.5", SEPARATE), ("25.1–27.0", SEPARATE), ("20.7–21.0", SEPARATE),
-    ("19.6–20.4", SEPARATE), ("1.2–1.35", SEPARATE), ("1.05", SEPARATE),   # the C suite rerun
+    ("13", SEPARATE), ("25", SEPARATE), ("21", SEPARATE),     # E2D, SIDES in float on 13 Dec
+    ("1.5", TARGET),                                          # BD memory-bound (report._targets)
     ("13", SEPARATE), ("1.6", SEPARATE), ("762", SEPARATE), ("2.8–3.5", SEPARATE),
     ("16", SEPARATE), ("33–65", SEPARATE),                    # the 10^8 page-fault study
-    ("142", SEPARATE),                                        # derivative's Kalman trial
+    ("13", SEPARATE), ("142", SEPARATE),                      # derivative's Kalman trial
     ("50", SETTING),                                          # outliers: 50 sigma
     ("0.04", SETTING), ("0.15", SETTING),                     # the pneumatic reference
     ("16", SETTING),                                          # the family's omega grid
@@ -126,5 +122,8 @@ def test_stale_statements_are_gone():
     not "more than 300 ms late") are not typed back in."""
     text = NOTES.read_text(encoding="utf-8")
     for stale in ("SIDP = SIDMP = E2D to 3 digits", "within 20 %", "< 0.5 % of the velocity range",
-                  "more than 300 ms late", "52–72 ns", "on 8 of the 10 problems", "0.5–15 %"):
+                  "more than 300 ms late", "52–72 ns", "on 8 of the 10 problems", "0.5–15 %",
+                  # the AMD run of 23 Dec (a quiet C suite)
+                  "at its busiest", "a miss of the 1.5× target in this run", "load still about 4.5",
+                  "2.4x the best offline", "the same loaded machine", "wins none of the homogeneity"):
         assert stale not in text, stale

@@ -49,6 +49,8 @@ COST_TARGET = 2.5
 EXTRA_OFFLINE = (("implicit", 4), ("taylor", 4))
 #: Schemes whose passes the Fraser-Potter weights combine (others: equal).
 FP_SCHEMES = ("euler", "taylor", "implicit", "sihd")
+#: The combinations tuned over for them (homodiff.offline.combining).
+COMBINATIONS = ("fraser-potter", "equal", "adaptive", "fraser-potter-discrete")
 
 
 def _ours(scheme: str, order: int) -> P.Estimator:
@@ -65,12 +67,11 @@ def offline_grid(name: str, h: float, small: bool) -> list[dict]:
     """The tuning grid of an offline member: the causal grid
     (accuracy.family_grid) with alpha = 1 (linear) added, since an offline
     optimum often sits there (a dense scan, docs/benchmarks-offline.md), and
-    each point under both combinations where they differ."""
+    each point under every combination (COMBINATIONS) where they differ."""
     g = A.family_grid(name, h, small)
     if " filtering " not in name:
         g = g + [dict(p, alpha=1.0) for p in g if p.get("alpha") == g[0].get("alpha")]
-    combos = (("fraser-potter", "equal") if name.split()[1] in FP_SCHEMES
-              else ("equal",))
+    combos = (COMBINATIONS if name.split()[1] in FP_SCHEMES else ("equal",))
     return [dict(p, combination=c) for c in combos for p in g]
 
 

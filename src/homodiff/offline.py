@@ -18,11 +18,13 @@ as well. This is the two-filter form of a fixed-interval smoother
 (Fraser and Potter 1969) with equal weights. For the family's chain
 schemes (euler, taylor, implicit, sihd) the default is the weighted form
 of the same paper, ``D = W_f F + W_b B`` over all the outputs at once, the
-weights from the error covariances of the linearised observer
-(:func:`fraser_potter_weights`), the outputs first moved to ``t_k``
-(:class:`Combination`); :func:`combining` selects the equal weights. The
-measurements behind the choice are in docs/methods.md ("Offline mode")
-and docs/benchmarks-offline.md.
+weights from the error covariances of the linearised discrete scheme at
+the record's period (:func:`fraser_potter_weights`,
+:mod:`homodiff.offline_weights`), the outputs first moved to ``t_k``
+(:class:`Combination`); :func:`combining` selects the equal weights, or
+the adaptive kind (those weights mixed per sample towards the pass whose
+own residual is the smaller). The measurements behind the choice are in
+docs/methods.md ("Offline mode") and docs/benchmarks-offline.md.
 
 The start-up transient of each pass (default start ``z_0 = y_0``, higher
 states 0) is run off the record: each pass first runs over
@@ -148,55 +150,9 @@ class FileStore:
 
 # ------------------------------------------------------------ the combination
 
-def signs(outputs: int) -> np.ndarray:
-    """(-1)^i for the outputs z_0 ... z_{K-1}: the i-th derivative of y(-t)."""
-    return np.array([(-1.0) ** i for i in range(outputs)])
-
-
-def _lyapunov(a: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """P with ``a P + P a^T + q = 0`` (a Hurwitz), by the Kronecker form
-    (at most 8 x 8 here: a 64 x 64 solve, numpy only)."""
-    k = a.shape[0]
-    eye = np.eye(k)
-    p = np.linalg.solve(np.kron(eye, a) + np.kron(a, eye), -q.reshape(-1))
-    p = p.reshape(k, k)
-    return 0.5 * (p + p.T)
-
-
-def fraser_potter_weights(gains) -> tuple[np.ndarray, np.ndarray]:
-    """(W_f, W_b): the maximum-likelihood combination of the forward and the
-    backward estimates of the states z_0 ... z_n [FP69], ``D = W_f F + W_b B``
-    (B in forward time, ``B_i = (-1)^i R_i``), ``W_f + W_b = I``.
-
-    The covariances are those of the linear member with these gains
-    (``z_i' = z_{i+1} + k_i e``, docs/methods.md, "Offline mode"): its
-    error ``x - z`` obeys ``eps' = (A - k c) eps + g w - k v`` with ``v``
-    the measurement noise (intensity r = 1: it cancels) and ``w`` the
-    (n+1)-th derivative of the signal, white with intensity ``q = k_n^2``,
-    the model in which the last gain is the Kalman-Bucy one
-    (``k_n = sqrt(q / r)`` for the chain of integrators). The forward
-    error covariance P solves the Lyapunov equation of that system; the
-    backward pass runs the same observer in reversed time, so its
-    covariance is ``S P S`` with ``S = diag((-1)^i)``; the two errors
-    depend on the noise before and after t_k, and are independent given
-    the state at t_k, which is [FP69]'s case:
-    ``W_f = (P^-1 + P_b^-1)^-1 P^-1``, ``W_b = (P^-1 + P_b^-1)^-1 P_b^-1``."""
-    k = np.asarray(gains, dtype=np.float64).reshape(-1, 1)
-    n1 = k.shape[0]
-    a = np.diag(np.ones(n1 - 1), 1)
-    a[:, 0] -= k[:, 0]
-    g = np.zeros((n1, 1))
-    g[-1, 0] = 1.0
-    p = _lyapunov(a, k @ k.T + (k[-1, 0] ** 2) * (g @ g.T))
-    s = np.diag(signs(n1))
-    pi = np.linalg.inv(p)
-    pbi = s @ pi @ s
-    wf = np.linalg.inv(pi + pbi) @ pi
-    # W_f + W_b = I and W_b = S W_f S give W_f,ij = delta_ij / 2 where i + j
-    # is even: set exactly (rounding would leave 1e-16 terms)
-    even = (np.add.outer(np.arange(n1), np.arange(n1)) % 2) == 0
-    wf[even] = 0.5 * np.eye(n1)[even]
-    return wf, s @ wf @ s
+from .offline_weights import (  # noqa: E402  (re-exported: the combination's algebra)
+    adaptive_mix, fraser_potter_weights, nominal_period, pass_residual_energy,
+    polynomial_map, residual_decay, signs, taylor_matrix)
 
 
 class Combination:
@@ -211,21 +167,56 @@ class Combination:
 
     ``weights`` None: the equal weights ``W_f = W_b = I/2``, where the
     offsets cancel by symmetry and no shift is needed (:func:`combine`);
-    else (W_f, W_b) of :func:`fraser_potter_weights` and ``predicts``."""
+    else (W_f, W_b) of :func:`fraser_potter_weights` and ``predicts``.
+    ``model(tau)``: the weights at a period, for a record whose period is
+    known only from its timestamps (:meth:`for_record`). ``decay``
+    (adaptive kind, not None): the per-sample decay of each pass's residual
+    average (:func:`pass_residual_energy`); the passes then give one row
+    more, that average, and the outputs are mixed by
+    :func:`adaptive_mix` around the constant combination."""
 
     def __init__(self, weights: tuple[np.ndarray, np.ndarray] | None = None,
-                 predicts: bool = False):
+                 predicts: bool = False, model: Callable | None = None,
+                 decay: Any = None, unbias: np.ndarray | None = None):
         self.weights, self.predicts = weights, bool(predicts)
+        self.model, self.decay = model, decay
+        #: ``M^-1`` of :func:`~homodiff.offline_weights.polynomial_map` at the
+        #: record's period, applied to each pass (in its own time) after the
+        #: shift: None where the shifted outputs are already exact on
+        #: polynomials (taylor, sihd)
+        self.unbias = unbias
 
     @property
     def equal(self) -> bool:
         return self.weights is None
+
+    @property
+    def adaptive(self) -> bool:
+        """The weights vary per sample (no constant-matrix form)."""
+        return self.decay is not None
+
+    @property
+    def extra_rows(self) -> int:
+        """Rows the passes give beyond the outputs (the adaptive residual)."""
+        return 1 if self.adaptive else 0
+
+    def for_record(self, t: Any) -> "Combination":
+        """This combination for a record with timestamps ``t`` (its first
+        ones, which every chunking reads alike): the weights (and the
+        residual decay) at their median period; itself where they do not
+        depend on it."""
+        if self.model is None or t is None:
+            return self
+        t = np.asarray(t)
+        return self.model(nominal_period(np.diff(t)) if t.size > 1 else None)
 
     def __call__(self, fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
                  finite: bool = False, tau_f: Any = None, tau_b: Any = None) -> np.ndarray:
         """The combination of a block (K, C, m) (``out`` may be ``fwd``);
         ``tau_f``/``tau_b``: the forward and backward periods of its samples
         (scalars or (m,)), read by a predicting scheme only."""
+        if self.adaptive:
+            return self._adaptive(fwd, bwd, out, tau_f, tau_b)
         if self.weights is None:
             return combine(fwd, bwd, out=out, finite=finite)
         wf, wb = self.weights
@@ -234,42 +225,67 @@ class Combination:
         if np.ndim(tau_f) == 0 and np.ndim(tau_b) == 0:
             # one period throughout: shift and signs folded into two constant
             # matrices, D = M_f F + M_b R (no temporaries of the passes)
-            mf = wf @ taylor_matrix(k, -float(tau_f or 0.0)) if self.predicts else wf
-            mb = (wb @ taylor_matrix(k, float(tau_b or 0.0)) if self.predicts else wb) @ sd
+            u = np.eye(k) if self.unbias is None else self.unbias
+            if self.predicts:
+                u_f = u @ taylor_matrix(k, -float(tau_f or 0.0))
+                u_b = u @ taylor_matrix(k, -float(tau_b or 0.0))
+            else:
+                u_f = u_b = u
+            mf, mb = wf @ u_f, wb @ sd @ u_b
             # in place only when no sample needs the fill below (it reads F)
             res = (out if finite and out is not None and out.flags.c_contiguous
                    and not np.shares_memory(out, bwd) else np.empty(fwd.shape))
             _native_combine(mf, mb, fwd, bwd, res)  # one native pass (may be in place)
-        s = signs(k).reshape(-1, 1, 1)
         if finite and np.ndim(tau_f) == 0 and np.ndim(tau_b) == 0:
             if out is None:
                 return res
             out[...] = res
             return out
-        f = _shift(fwd, -tau_f) if self.predicts else fwd
-        b = _shift(s * bwd, tau_b) if self.predicts else s * bwd
+        f, b = self._at_tk(fwd, bwd, tau_f, tau_b)
         if np.ndim(tau_f) != 0 or np.ndim(tau_b) != 0:
             res = _matmul(wf, f, _matmul(wb, b))
-        if not finite:
-            okf = np.all(np.isfinite(f), axis=0)
-            okb = np.all(np.isfinite(b), axis=0)
-            res = np.where(okf & okb, res, np.where(okf, f, b))
+        return _fill(res, f, b, finite, out)
+
+    def _at_tk(self, fwd: np.ndarray, bwd: np.ndarray, tau_f: Any, tau_b: Any):
+        """The two passes' outputs at t_k, in forward time: T(-d_f) F, T(d_b) S R."""
+        s = signs(fwd.shape[0]).reshape(-1, 1, 1)
+        f = _shift(fwd, -tau_f) if self.predicts else fwd
+        if self.unbias is None:
+            b = _shift(s * bwd, tau_b) if self.predicts else s * bwd
+            return f, b
+        b = _shift(bwd, -tau_b) if self.predicts else bwd
+        return _matmul(self.unbias, f), s * _matmul(self.unbias, b)
+
+    def _adaptive(self, fwd, bwd, out, tau_f, tau_b) -> np.ndarray:
+        """The adaptive kind: the passes' last rows are their residual
+        averages (docs/methods.md, Offline mode, adaptive combination)."""
+        k = fwd.shape[0] - 1
+        f, b = self._at_tk(fwd[:k], bwd[:k], tau_f, tau_b)
+        wf, wb = self.weights
+        base = _matmul(wf, f, _matmul(wb, b))
+        rho_f, rho_b = fwd[k], bwd[k]
+        res = np.empty(fwd.shape)
+        res[:k] = adaptive_mix(base, f, b, rho_f, rho_b)
+        res[k] = np.fmin(rho_f, rho_b)  # (not an output: the row the passes gave)
+        res[:k] = _fill(res[:k], f, b, False, None)
         if out is None:
             return res
         out[...] = res
         return out
 
 
-def taylor_matrix(k: int, tau: float) -> np.ndarray:
-    """T(tau), ``T_ij = tau^(j-i)/(j-i)!`` (j >= i): moves the states of a
-    polynomial of degree < k by tau (docs/methods.md, Notation of the family)."""
-    t = np.zeros((k, k))
-    for i in range(k):
-        c = 1.0
-        for j in range(i, k):
-            t[i, j] = c
-            c *= tau / (j - i + 1)
-    return t
+def _fill(res: np.ndarray, f: np.ndarray, b: np.ndarray, finite: bool,
+          out: np.ndarray | None) -> np.ndarray:
+    """``res`` where both passes have an estimate, else the one that has
+    (``finite``: the caller knows both have), into ``out``."""
+    if not finite:
+        okf = np.all(np.isfinite(f), axis=0)
+        okb = np.all(np.isfinite(b), axis=0)
+        res = np.where(okf & okb, res, np.where(okf, f, b))
+    if out is None:
+        return res
+    out[...] = res
+    return out
 
 
 def _matmul(w: np.ndarray, d: np.ndarray, acc: np.ndarray | None = None) -> np.ndarray:
@@ -305,17 +321,31 @@ EQUAL = Combination()
 
 
 #: The combinations :func:`combining` selects.
-COMBINATIONS = ("fraser-potter", "equal")
+COMBINATIONS = ("fraser-potter", "equal", "adaptive", "fraser-potter-discrete")
 _COMBINING = contextvars.ContextVar("homodiff_offline_combining", default="fraser-potter")
 
 
 @contextlib.contextmanager
 def combining(kind: str):
     """Within the block, offline estimates combine their passes with
-    ``kind``: "fraser-potter" (the default: :func:`fraser_potter_weights`
-    where they apply, else equal) or "equal" (every method: ``(F + B)/2``).
-    Both are zero-phase; neither is better on every signal (docs/methods.md,
-    "Offline mode"; docs/benchmarks-offline.md), so a tuner may try both."""
+    ``kind``:
+
+    - "fraser-potter" (the default): :func:`fraser_potter_weights` of the
+      continuous observer where they apply (the chain schemes), else equal;
+    - "equal" (every method): ``(F + B)/2``;
+    - "fraser-potter-discrete": the weights from the covariances of the
+      discrete scheme at the record's period
+      (:func:`~homodiff.offline_weights.discrete_covariances`);
+    - "adaptive" (the chain schemes): the default combination mixed per
+      sample towards the pass whose own residual is the smaller
+      (:func:`~homodiff.offline_weights.adaptive_mix`; others: equal).
+
+    The implicit and Euler schemes' passes are first made exact on
+    polynomials (:func:`~homodiff.offline_weights.polynomial_map`). All are
+    zero-phase for a linear member (the adaptive one: symmetric in the two
+    directions); none is best on every signal (docs/methods.md, "Offline
+    mode"; docs/benchmarks-offline.md), so a tuner may try each.
+    ``tune(..., causal=False)`` takes every kind but "adaptive"."""
     if kind not in COMBINATIONS:
         raise ValueError(f"kind must be one of {', '.join(COMBINATIONS)}; got {kind!r}")
     token = _COMBINING.set(kind)
@@ -325,16 +355,18 @@ def combining(kind: str):
         _COMBINING.reset(token)
 
 
-def combination_for(fn: Callable, kwargs: dict) -> Combination:
-    """The combination of ``fn(**kwargs)``'s passes: Fraser-Potter weights
-    for a family member that is one chain of integrators with gains
-    (schemes euler, taylor, implicit, sihd); equal weights for the others
-    (the seeds' methods, whose outputs at different instants per output do
-    not fit one Taylor shift; the filtering and equivalent schemes, whose
-    linear model is not the chain; cascades). A homogeneous member
-    (alpha < 1) gets the weights of its linearisation at ``|e| = amplitude``
-    (1 when the gains are given directly): ``k_i amplitude^(p_i - 1)``, the
-    gains ``kappa_i omega^(i+1)`` of the scale-free form."""
+def combination_for(fn: Callable, kwargs: dict, h: Any = None) -> Combination:
+    """The combination of ``fn(**kwargs)``'s passes at the sampling period
+    ``h`` (None: the record's, from its timestamps, :meth:`Combination.for_record`):
+    Fraser-Potter weights for a family member that is one chain of
+    integrators with gains (schemes euler, taylor, implicit, sihd); equal
+    weights for the others (the seeds' methods, whose outputs at different
+    instants per output do not fit one Taylor shift; the filtering and
+    equivalent schemes, whose linear model is not the chain; cascades). A
+    homogeneous member (alpha < 1) gets the weights of its linearisation at
+    ``|e| = amplitude`` (1 when the gains are given directly):
+    ``k_i amplitude^(p_i - 1)``, the gains ``kappa_i omega^(i+1)`` of the
+    scale-free form."""
     from .family import params as FP
     if _COMBINING.get() == "equal" or getattr(fn, "__name__", "") != "differentiate":
         return EQUAL
@@ -348,23 +380,54 @@ def combination_for(fn: Callable, kwargs: dict) -> Combination:
         p = FP.resolve(method, **{k: kwargs[k] for k in keys if k in kwargs})
     except (TypeError, ValueError):
         return EQUAL  # the call itself names the bad parameter
-    return combination_of(p.method, p.order, p.alpha, p.gains, kwargs.get("amplitude"))
+    return combination_of(p.method, p.order, p.alpha, p.gains, kwargs.get("amplitude"),
+                          theta=p.theta, h=h)
 
 
 #: The family's schemes that are one chain of integrators with gains.
 CHAIN_SCHEMES = ("euler", "taylor", "implicit", "sihd")
+#: Those whose outputs, moved to t_k, are not exact on polynomials of degree
+#: <= n: each pass is mapped by M^-1 (offline_weights.polynomial_map) first.
+UNBIASED_SCHEMES = ("euler", "implicit")
 
 
-def combination_of(method: str, order: int, alpha: float, gains, amplitude: Any = None
-                   ) -> Combination:
+def combination_of(method: str, order: int, alpha: float, gains, amplitude: Any = None,
+                   theta: float = 0.0, h: Any = None) -> Combination:
     """The combination of a family member (:func:`combination_for`), from
-    its resolved parameters; ``amplitude`` None: 1 (in the units of y)."""
-    if _COMBINING.get() == "equal" or method not in CHAIN_SCHEMES:
+    its resolved parameters; ``amplitude`` None: 1 (in the units of y); the
+    weights are those of the discrete scheme at the period ``h`` (None:
+    the continuous observer's until :meth:`Combination.for_record` gives
+    the record's period). Where the linear member is not stable at that
+    period (no covariance): the equal weights."""
+    kind = _COMBINING.get()
+    if kind == "equal" or method not in CHAIN_SCHEMES:
         return EQUAL
     amp = float(amplitude or 1.0)
     lin = [float(g) * amp ** (((i + 1) * alpha - i) - 1.0)
            for i, g in enumerate(list(gains)[:order + 1])]
-    return Combination(fraser_potter_weights(lin), predicts=method != "implicit")
+
+    def at(tau):
+        discrete = kind == "fraser-potter-discrete"
+        w = fraser_potter_weights(lin, method, tau if discrete else None, theta)
+        if w is None:
+            return EQUAL
+        u = None
+        if method in UNBIASED_SCHEMES and tau is not None:
+            mp = polynomial_map(method, lin, tau, theta)
+            if mp is None:  # the linear member is not stable at this period
+                return EQUAL
+            u = np.linalg.inv(mp)
+        return Combination(w, predicts=method != "implicit",
+                           decay=residual_decay(lin, tau) if kind == "adaptive" else None,
+                           unbias=u)
+
+    if h is not None:
+        return at(float(h))
+    comb = at(None)
+    if comb is EQUAL:  # (the shared instance stays without a model)
+        comb = Combination()
+    comb.model = at
+    return comb
 
 
 def combine(fwd: np.ndarray, bwd: np.ndarray, out: np.ndarray | None = None,
@@ -552,6 +615,7 @@ class TwoPass:
         m = min(n - 1, EDGE_SAMPLES)
         # forward
         yb, tb = self.src.read(0, m + 1)
+        comb = record_combination(self.step, tb)
         st = self.warm_state = self._warm(yb, tb)
         for a in range(0, n, c):
             b = min(n, a + c)
@@ -565,10 +629,10 @@ class TwoPass:
         if m >= 1:
             yb, tb = self.src.read(n - 1 - m, n)
             d_end = np.asarray(self.store.read(n - 1, n))[:, :, 0]
+            d_end = d_end[:d_end.shape[0] - comb.extra_rows]
             y_ext, t_ext = _beyond_end(d_end, yb, tb, getattr(self.step, "h", None))
             _, st = self.step(y_ext, t_ext, None)
             self._note_health("backward")
-        comb = getattr(self.step, "combination", EQUAL)
         for b in range(n, 0, -c):
             a = max(0, b - c)
             y, t = self.src.read(a, b)
@@ -640,6 +704,8 @@ def stepper(fn: Callable, h: Any, kwargs: dict, channels: tuple | None = None) -
     dict, not an attribute set inside ``step``: that would make the function
     a reference cycle, its buffers freed only by the garbage collector)."""
     last: dict = {}
+    comb = combination_for(fn, kwargs, h)
+    record = {"combination": comb}  # the record's (TwoPass: for_record)
 
     def step(y, t, state):
         kw = dict(kwargs)
@@ -653,11 +719,35 @@ def stepper(fn: Callable, h: Any, kwargs: dict, channels: tuple | None = None) -
         last["result"] = res  # its health: TwoPass
         d = res.derivatives
         d = np.asarray(d) if isinstance(d, np.ndarray) else np.stack(d)
-        return d.reshape(d.shape[0], c, m), res.state
+        d = d.reshape(d.shape[0], c, m)
+        rc = record["combination"]
+        if rc.adaptive:  # one row more: this pass's residual average, carried
+            carry = None if state is None else state.__dict__.get(_RESIDUAL_CARRY)
+            rho, carry = pass_residual_energy(np.asarray(y, dtype=np.float64), d[0],
+                                              rc.predicts, rc.decay, carry)
+            d = np.concatenate([d, rho[None]])
+            object.__setattr__(res.state, _RESIDUAL_CARRY, carry)
+        return d, res.state
     step.h = h  # type: ignore[attr-defined]  (the backward warm-up's period)
     step.last = last  # type: ignore[attr-defined]
-    step.combination = combination_for(fn, kwargs)  # type: ignore[attr-defined]
+    step.combination = comb  # type: ignore[attr-defined]
+    step.record = record  # type: ignore[attr-defined]
     return step
+
+
+#: The attribute of a pass's state that carries its residual average
+#: (adaptive kind) to the next block.
+_RESIDUAL_CARRY = "_offline_residual"
+
+
+def record_combination(step: Callable, t: Any) -> Combination:
+    """The combination of ``step`` for the record whose first timestamps
+    are ``t`` (None: uniform), set for its passes (:func:`stepper`)."""
+    comb = getattr(step, "combination", EQUAL).for_record(t)
+    rec = getattr(step, "record", None)
+    if rec is not None:
+        rec["combination"] = comb
+    return comb
 
 
 class TempFolder:
@@ -727,7 +817,8 @@ def run_offline(fn: Callable, y: Any, h: Any, t: Any, axis: Any, state: Any, out
     store = ArrayStore(probe.shape[0], y2.shape[0], n)
     eng = TwoPass(step, src, store, n, lazy_health=True)
     eng.run()
-    d = store.a.reshape((store.a.shape[0],) + chan + (n,))
+    k = store.a.shape[0] - step.combination.extra_rows  # (the adaptive residual: not an output)
+    d = store.a[:k].reshape((k,) + chan + (n,))
     d = np.moveaxis(d, -1, ax % max(arr.ndim, 1) + 1) if arr.ndim > 1 else d
     derivs = tuple(d)
     if out is not None:
@@ -834,6 +925,10 @@ def population(evaluate: Callable, y2: np.ndarray, h_k: np.ndarray | None,
     ``len(combos[p].weights[0])`` of the K, or all for equal weights), with
     ``h`` the nominal period; None: equal weights for every set. Returns
     the combined outputs (K arrays)."""
+    if combos is not None and any(c.adaptive for c in combos):
+        raise ValueError("combining('adaptive'): tune(..., causal=False) combines its "
+                         "sets with 'fraser-potter' or 'equal' only; tune under one of "
+                         "those and run the tuned parameters under 'adaptive'")
     y2 = np.atleast_2d(np.asarray(y2, dtype=np.float64))
     n = y2.shape[1]
     m = min(max(n - 1, 0), EDGE_SAMPLES)
@@ -883,8 +978,13 @@ def population_family(rows: np.ndarray, y2: np.ndarray, h_k: np.ndarray | None,
     tuner's sets are scale-free: ``amplitude`` is theirs). ``evaluate(rows,
     y, h_k)`` gives every output of ``rows`` on y (C, m)."""
     from .family.params import SCHEMES
-    combos = [combination_of(SCHEMES[int(r[0])], int(r[1]), float(r[4]),
-                             r[8:8 + int(r[1]) + 1], amplitude) for r in rows]
     h = float(rows[0, 3]) if len(rows) else None
+    # the period of the weights: the call's, or with periods the record's
+    # (as Combination.for_record takes it from the first EDGE_SAMPLES + 1 times)
+    m = min(max(np.shape(y2)[-1] - 1, 0), EDGE_SAMPLES)
+    hc = h if h_k is None else nominal_period(np.asarray(h_k)[1:m + 1])
+    combos = [combination_of(SCHEMES[int(r[0])], int(r[1]), float(r[4]),
+                             r[8:8 + int(r[1]) + 1], amplitude, theta=float(r[5]), h=hc)
+              for r in rows]
     return population(lambda y, hk: evaluate(rows, y, hk), y2, h_k, combos, h,
                       lambda p, y, hk: evaluate(rows[p:p + 1], y, hk))

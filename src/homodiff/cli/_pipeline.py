@@ -720,7 +720,8 @@ def run_offline(reader, writer, *, columns: list[str], stages: list[dict],
         step = offline_step(stages, h, family)
         channels = {}
         for ci, c in enumerate(columns):
-            store = O.FileStore(outputs + 1, 1, tmp.path, f"out{ci}.f64")
+            store = O.FileStore(outputs + 1 + step.combination.extra_rows, 1, tmp.path,
+                                f"out{ci}.f64")
             stores.append(store)
             eng = O.TwoPass(step, _ColumnOf(sink.spool, ci), store, chunk_rows)
             eng.run()

@@ -145,6 +145,7 @@ def summarise(rows: list[dict]) -> dict:
         ours = min((r for r in rs if r["estimator"].endswith(" offline")), key=_rmse)
         peer = min((r for r in rs if not r["estimator"].endswith(" offline")), key=_rmse)
         per.append({"problem": p, "kind": ours["kind"], "ours": ours["estimator"],
+                    "ours_combination": (ours.get("params") or {}).get("combination"),
                     "ours_rmse": _rmse(ours), "peer": peer["estimator"],
                     "peer_rmse": _rmse(peer), "ratio": _rmse(ours) / _rmse(peer)})
     gm = {}
@@ -266,9 +267,10 @@ def markdown(res: dict) -> str:
                  "on seeds 1-3): homodiff's offline estimates of the family methods of the "
                  "accuracy set and of implicit and Taylor at order 4, each tuned on "
                  "`bench.offline.offline_grid` (the grid of its causal runs, "
-                 "`accuracy.family_grid`, with alpha = 1 added, and each point under both "
-                 "combinations of the passes, Fraser-Potter and equal weights, where they "
-                 "differ), against every offline peer tuned by `accuracy.tune_other`. "
+                 "`accuracy.family_grid`, with alpha = 1 added, and each point under every "
+                 "combination of the passes where they differ: "
+                 f"{', '.join(COMBINATIONS)}; `homodiff.offline.combining`), against every "
+                 "offline peer tuned by `accuracy.tune_other`. "
                  "Velocity RMSE (rad/s), medians over the evaluation seeds.\n")
         src = res["quality"].get("peers_reused_from")
         if src:
@@ -283,10 +285,11 @@ def markdown(res: dict) -> str:
                  f"{'met' if ok else '**not met**'}. Homogeneity problems (outliers, "
                  f"low-speed quantisation, velocity jumps) where homodiff beats every "
                  f"peer: {q['homogeneity_wins']} of {q['homogeneity_problems']}.\n")
-        o.append("| problem | best homodiff offline | RMSE | best offline peer | RMSE | "
-                 "ratio |\n|---|---|---|---|---|---|")
+        o.append("| problem | best homodiff offline | combination | RMSE | best offline peer "
+                 "| RMSE | ratio |\n|---|---|---|---|---|---|---|")
         for x in q["per_problem"]:
             o.append(f"| {x['problem']} | {x['ours'].replace(' offline', '')} | "
+                     f"{x.get('ours_combination') or ''} | "
                      f"{x['ours_rmse']:.3g} | {x['peer']} | {x['peer_rmse']:.3g} | "
                      f"{x['ratio']:.2f} |")
         o.append("\n| offline estimator | geometric mean of the median velocity RMSE |"

@@ -406,20 +406,23 @@ def combination_of(method: str, order: int, alpha: float, gains, amplitude: Any 
     lin = [float(g) * amp ** (((i + 1) * alpha - i) - 1.0)
            for i, g in enumerate(list(gains)[:order + 1])]
 
+    adaptive = kind == "adaptive"
+
     def at(tau):
-        discrete = kind == "fraser-potter-discrete"
-        w = fraser_potter_weights(lin, method, tau if discrete else None, theta)
-        if w is None:
-            return EQUAL
+        # the linear member not stable at this period (no covariance, no
+        # polynomial map): the equal weights (the adaptive kind keeps its
+        # form, so that its passes' extra row does not depend on the period)
+        half = (0.5 * np.eye(order + 1), 0.5 * np.eye(order + 1))
+        w = fraser_potter_weights(lin, method, tau if kind == "fraser-potter-discrete"
+                                  else None, theta)
         u = None
-        if method in UNBIASED_SCHEMES and tau is not None:
+        if w is not None and method in UNBIASED_SCHEMES and tau is not None:
             mp = polynomial_map(method, lin, tau, theta)
-            if mp is None:  # the linear member is not stable at this period
-                return EQUAL
-            u = np.linalg.inv(mp)
-        return Combination(w, predicts=method != "implicit",
-                           decay=residual_decay(lin, tau) if kind == "adaptive" else None,
-                           unbias=u)
+            w, u = (None, None) if mp is None else (w, np.linalg.inv(mp))
+        if w is None and not adaptive:
+            return EQUAL
+        return Combination(half if w is None else w, predicts=method != "implicit",
+                           decay=residual_decay(lin, tau) if adaptive else None, unbias=u)
 
     if h is not None:
         return at(float(h))

@@ -25,8 +25,14 @@ CASES = [("euler", 1, 0.0), ("euler", 2, 0.0), ("taylor", 2, 0.0), ("taylor", 3,
          ("sihd", 2, 0.9)]
 
 
-@pytest.mark.parametrize("scheme,order,theta", CASES)
-@pytest.mark.parametrize("omega", [5.0, 60.0])
+def _stable_cases():
+    """CASES at both omegas, but explicit Euler where it diverges at h = 10 ms
+    (tau k_0 > 1): there is no steady model to compare."""
+    return [(s, n, th, om) for s, n, th in CASES for om in (5.0, 60.0)
+            if not (s == "euler" and om * 1e-2 * levant_kappa(n)[0] > 1.0)]
+
+
+@pytest.mark.parametrize("scheme,order,theta,omega", _stable_cases())
 def test_discrete_model_is_the_core_at_alpha_one(scheme, order, theta, omega):
     """z_k = Phi z_(k-1) + Gamma y_k (outputs moved to t_k) is what the core
     runs at alpha = 1, from its default start (z = (y_0, 0, ...)); at
@@ -39,8 +45,6 @@ def test_discrete_model_is_the_core_at_alpha_one(scheme, order, theta, omega):
     kw = dict(method=scheme, order=order, gains=list(k), alpha=1.0)
     if scheme == "sihd":
         kw.update(theta=theta, flags=False)
-    if scheme == "euler" and omega * h * levant_kappa(order)[0] > 1.0:
-        pytest.skip("explicit Euler diverges there")
     out = np.stack(homodiff.differentiate(y, h, **kw).derivatives)
     d = 0.0 if scheme == "implicit" else h
     want = W.taylor_matrix(order + 1, -d) @ out

@@ -56,15 +56,23 @@ def _same_health(diag, health):
             assert np.array_equal(_bits(np.nan_to_num(a)), _bits(np.nan_to_num(b))), k
 
 
-@pytest.mark.parametrize("combination", ["fraser-potter", "equal"])
+#: The kinds of one constant map per sample, which the fused pass takes
+#: (the adaptive kind mixes per sample: the generic path, below).
+CONSTANT_KINDS = [k for k in offline.COMBINATIONS if k != "adaptive"]
+
+
+@pytest.mark.parametrize("combination", CONSTANT_KINDS + ["adaptive"])
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_fused_equals_generic_bitwise(name, combination):
     kw = CASES[name]
     with offline.combining(combination):
         res = hd.differentiate(Y, H, causal=False, **kw)
-        assert res.__dict__["_engine"].fused
+        chain = kw["method"] in offline.CHAIN_SCHEMES and "order" in kw
+        assert res.__dict__["_engine"].fused == (combination != "adaptive" or not chain)
         d, health = _generic(hd.differentiate, kw, Y[None, :].copy())
-    assert np.array_equal(_bits(np.asarray(res.derivatives)), _bits(d[:, 0]))
+    got = np.asarray(res.derivatives)
+    # (the adaptive kind's passes give one row more, not an output)
+    assert np.array_equal(_bits(got), _bits(d[:got.shape[0], 0]))
     _same_health(res.diagnostics, health)
 
 
@@ -101,13 +109,19 @@ def test_generic_path_where_fused_does_not_apply():
 
 class _OtherKind:
     """A combination kind the fused pass does not know (no
-    ``constant_matrices``, as a per-sample kind would be): here it combines
-    each block as the Fraser-Potter one does."""
-
-    equal = False
+    ``constant_matrices``, as a per-sample kind would be): otherwise the
+    Fraser-Potter one it wraps."""
 
     def __init__(self, inner):
-        self.inner, self.predicts = inner, inner.predicts
+        self.inner = inner
+
+    def __getattr__(self, name):
+        if name == "constant_matrices":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def for_record(self, t):
+        return _OtherKind(self.inner.for_record(t))
 
     def __call__(self, *args, **kwargs):
         return self.inner(*args, **kwargs)

@@ -1,12 +1,18 @@
 /*
  * Template of one flavour of the single-differentiator API (homodiff.h,
  * homodiff_flavour.h). Included by diff.c once per flavour after hd_real.h.
- * The recursions live in the family templates included here; this file does
- * validation, the default start, the rejection rule, the fast path with the
- * saturating redo, and the counters.
+ * The recursions live in the kernel templates included here (E2D, implicit
+ * Euler and SIHD-2 in the family's, at n = 1: seed_member_impl.h); this file
+ * does validation, the default start, the rejection rule, the fast path with
+ * the saturating redo, and the counters.
  */
 #include "hd_select.h"
 #include "kernel_common_impl.h"
+#include "family_kernel_common_impl.h" /* E2D, implicit Euler, SIHD-2: the family's */
+#include "family_taylor_impl.h"        /* kernels at n = 1 (seed_member_impl.h)    */
+#include "family_implicit_impl.h"
+#include "family_sihd_impl.h"
+#include "seed_member_impl.h"
 #include "explicit_impl.h"
 #include "implicit_impl.h"
 #include "semi_implicit_impl.h"

@@ -15,22 +15,25 @@ static inline void HD_L(hd_k_bd)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat
 }
 
 /* Explicit Euler, [P] eq. 3, [M] eq. 17 (old z2 in z1+):
- *   z1+ = z1 + h (z2 + k1 |e|^a sign e),  z2+ = z2 + h k2 |e|^(2a-1) sign e,
- * on plain values: the one-channel step and the group loop over channels
- * (hd_run_group, vectorised by the compiler) run this same code.
+ *   z1+ = z1 + h (z2 + k1 |e|^a sign e),  z2+ = z2 + h k2 |e|^(2a-1) sign e:
+ * the family's Euler scheme at n = 1 ([L03]; hd_fk_taylor,
+ * family_taylor_impl.h, through the view of seed_member_impl.h), on plain
+ * values: the one-channel step (vec = 0) and the group loop over channels
+ * (vec = 1, hd_run_group, vectorised by the compiler) run this same code.
  * pre_ia: NULL or hd_ipow(e, alpha) computed beforehand. */
 HD_ALWAYS_INLINE void HD_L(hd_lane_e2d)(int vec, int sat, HD_T z1, HD_T z2, HD_T y, HD_T h, HD_T k1,
                                         HD_T k2, HD_T alpha, const HD_T *pre_ia, HD_T *nz1,
                                         HD_T *nz2)
 {
-    const HD_T e = HD_SAT(y - z1);
-    const HD_T ia = pre_ia ? *pre_ia : HD_L(hd_ipow)(e, alpha);
-    HD_T ea, eb;
-    HD_L(hd_powers_of)(vec, e, alpha, ia, &ea, &eb);
-    *nz1 = HD_SAT(z1 + HD_SAT(h * HD_SAT(z2 + HD_SAT(k1 * ea))));
-    *nz2 = HD_SAT(z2 + HD_SAT(HD_SAT(h * k2) * eb));
+    const HD_T z[2] = {z1, z2};
+    HD_L(hd_seed) v;
+    HD_L(hd_fk) K;
+    HD_L(hd_fnext) o;
+    HD_L(hd_seed_fk)(&v, &K, sat, h, k1, k2, alpha);
+    HD_L(hd_fk_taylor)(vec, 0, 1, z, &K, y, sat, pre_ia, &o);
+    *nz1 = o.z[0];
+    *nz2 = o.z[1];
 }
-
 static inline void HD_L(hd_k_e2d)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
                                   HD_L(hd_next) *o)
 {

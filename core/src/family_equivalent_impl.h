@@ -24,7 +24,7 @@ static inline void HD_L(hd_fk_equivalent)(const HD_TYPE(ndiff) *s, const HD_L(hd
     else if (e == 0)
         x = (HD_T)HUGE_VAL; /* |0|^(alpha-1) = inf: zeta = 0 (and e = 0 corrects nothing) */
     else
-        x = HD_SAT(HD_SAT(K->tau * s->p.r) * HD_L(hd_fipow)(e, s->p.alpha));
+        x = HD_SAT(HD_SAT(K->tau * s->p.r) * HD_L(hd_ipow)(e, s->p.alpha));
     delta = -(HD_T)expm1(-(double)x); /* in [0, 1] */
     /* gamma_k = C(n+1, k+1) delta^(k+1) - sum_{j>k} (B^k)_0j gamma_j */
     dp = delta;

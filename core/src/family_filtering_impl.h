@@ -32,7 +32,7 @@ HD_ALWAYS_INLINE void HD_L(hd_fk_filtering)(unsigned n, unsigned nf, const HD_TY
         for (m = 0; m <= N + 1; ++m)
             pw[m] = 0;
     } else {
-        const HD_T psi = HD_L(hd_fipow)(phi, aN);
+        const HD_T psi = HD_L(hd_ipow)(phi, aN);
         pw[0] = phi;
         HD_FUNROLL
         for (m = 1; m <= N; ++m)

@@ -198,19 +198,19 @@ static inline void HD_L(hd_fkernel)(const HD_TYPE(ndiff) *s, const HD_L(hd_fk) *
     static const HD_L(hd_fnext) unreached;
     switch (s->p.scheme) {
     case HD_SCHEME_EULER:
-        if (HD_HAS_SCHEME(HD_SCHEME_EULER)) HD_L(hd_fk_taylor)(0, s->p.order, s, s->z, K, y, sat, o);
+        if (HD_HAS_SCHEME(HD_SCHEME_EULER)) HD_L(hd_fk_taylor)(0, 0, s->p.order, s->z, K, y, sat, 0, o);
         else *o = unreached;
         break;
     case HD_SCHEME_TAYLOR:
-        if (HD_HAS_SCHEME(HD_SCHEME_TAYLOR)) HD_L(hd_fk_taylor)(1, s->p.order, s, s->z, K, y, sat, o);
+        if (HD_HAS_SCHEME(HD_SCHEME_TAYLOR)) HD_L(hd_fk_taylor)(0, 1, s->p.order, s->z, K, y, sat, 0, o);
         else *o = unreached;
         break;
     case HD_SCHEME_IMPLICIT:
-        if (HD_HAS_SCHEME(HD_SCHEME_IMPLICIT)) HD_L(hd_fk_implicit)(s, K, y, sat, o);
+        if (HD_HAS_SCHEME(HD_SCHEME_IMPLICIT)) HD_L(hd_fk_implicit)(s->p.order, s->z, K, y, sat, o);
         else *o = unreached;
         break;
     case HD_SCHEME_SIHD:
-        if (HD_HAS_SCHEME(HD_SCHEME_SIHD)) HD_L(hd_fk_sihd)(s->p.order, s, s->z, K, y, sat, o);
+        if (HD_HAS_SCHEME(HD_SCHEME_SIHD)) HD_L(hd_fk_sihd)(0, s->p.order, s->z, K, y, sat, 0, o);
         else *o = unreached;
         break;
     case HD_SCHEME_FILTERING:
@@ -278,9 +278,14 @@ static void HD_L(hd_fcommit)(HD_TYPE(ndiff) *s, const HD_L(hd_fnext) *o, HD_T *o
             out[i] = o->z[i];
 }
 
-/* The kernel's view of the state's cache for the period tau. */
+/* The kernel's view of the state and its cache for the period tau. */
 static inline void HD_L(hd_fk_of)(const HD_TYPE(ndiff) *s, HD_T tau, HD_L(hd_fk) *K)
 {
+    K->alpha = s->p.alpha;
+    K->levant = s->levant;
+    K->flags = s->p.flags;
+    K->k = s->k;
+    K->c = s->c;
     K->tau = tau;
     K->tp = s->tp;
     K->tf = s->tf;
@@ -384,11 +389,11 @@ HD_ALWAYS_INLINE hd_status HD_L(hd_fhot)(HD_TYPE(ndiff) *s, const hd_scheme sc,
         if (ready & (HD_FABS(yk) <= HD_TMAX)) {
             int ok = 1;
             if (sc == HD_SCHEME_SIHD)
-                HD_L(hd_fk_sihd)(n, s, z, &K, yk, 0, &o);
+                HD_L(hd_fk_sihd)(0, n, z, &K, yk, 0, 0, &o);
             else if (sc == HD_SCHEME_FILTERING)
                 HD_L(hd_fk_filtering)(n, nf, s, z, w, &K, yk, 0, &o);
             else
-                HD_L(hd_fk_taylor)(sc == HD_SCHEME_TAYLOR, n, s, z, &K, yk, 0, &o);
+                HD_L(hd_fk_taylor)(0, sc == HD_SCHEME_TAYLOR, n, z, &K, yk, 0, 0, &o);
             HD_FUNROLL
             for (i = 0; i <= n; ++i)
                 ok &= HD_FABS(o.z[i]) <= HD_TMAX;

@@ -9,20 +9,19 @@
  * |b| <= c_n, e+ = 0 and that term is b / c_n. Then, from the top down,
  * z_n+ = z_n + tau k_n E_n, z_i+ = z_i + tau (z_{i+1}+ + k_i E_i),
  * z_0+ = y - e+. At n = 1 this is the seeds' implicit Euler ([S] eq. 9,
- * [M] eq. 19; implicit_impl.h) operation for operation, including its
- * closed form at alpha = 1/2 and its limits.
+ * [M] eq. 19), including its closed form at alpha = 1/2 and its limits, and
+ * it is how the seeds' implicit Euler steps (implicit_impl.h).
  * [CR] J. E. Carvajal-Rubio, J. D. Sanchez-Torres, M. Defoort, A. G.
  * Loukianov et al., implicit discretizations of homogeneous
  * differentiators, Int. J. Robust Nonlinear Control (2021).
  * [MBA21] M. R. Mojallizadeh, B. Brogliato, V. Acary, "Discrete-time
  * differentiators: design and comparative analysis" (2021).
  */
-static inline void HD_L(hd_fk_implicit)(const HD_TYPE(ndiff) *s, const HD_L(hd_fk) *K,
-                                        HD_T y, int sat, HD_L(hd_fnext) *o)
+/* n: the order (1 for the seeds' implicit Euler); z: the estimates. */
+static inline void HD_L(hd_fk_implicit)(unsigned n, const HD_T *z, const HD_L(hd_fk) *K, HD_T y,
+                                        int sat, HD_L(hd_fnext) *o)
 {
-    const unsigned n = s->p.order;
-    const HD_T alpha = s->p.alpha;
-    const HD_T *z = s->z;
+    const HD_T alpha = K->alpha;
     HD_T b = HD_SAT(y - z[0]), B, sb, ep = 0, top;
     HD_T c[HD_MAX_STATES], E[HD_MAX_STATES];
     int direct = 0; /* the top correction is b / tau^n (e+ -> 0 limits) */
@@ -36,7 +35,7 @@ static inline void HD_L(hd_fk_implicit)(const HD_TYPE(ndiff) *s, const HD_L(hd_f
         c[i] = HD_SAT(K->tk[i] * K->tp[i]);
     for (i = 0; i <= n; ++i)
         E[i] = 0;
-    if (s->levant && alpha != HD_C(1.0)) {
+    if (K->levant && alpha != HD_C(1.0)) {
         if (B <= c[n]) {
             direct = 1; /* sliding: e+ = 0, the set-valued sign is b / c_n */
         } else if (n == 1) {
@@ -49,7 +48,7 @@ static inline void HD_L(hd_fk_implicit)(const HD_TYPE(ndiff) *s, const HD_L(hd_f
             HD_T r = HD_L(hd_root_n)(HD_SAT(B - c[n]), c, n, alpha, &tiny);
             ep = tiny ? 0 : sb * r;
             if (!tiny) {
-                HD_L(hd_fpowers)(n, ep, alpha, 1, HD_L(hd_fipow)(ep, alpha), E);
+                HD_L(hd_fpowers)(0, n, ep, alpha, 1, HD_L(hd_ipow)(ep, alpha), E);
             }
             E[n] = sb;
             if (tiny) /* the smallest exponent below the top carries |b| - c_n */
@@ -72,7 +71,7 @@ static inline void HD_L(hd_fk_implicit)(const HD_TYPE(ndiff) *s, const HD_L(hd_f
             direct = 1; /* r -> 0: the top term carries all of |b| */
         } else {
             ep = sb * r;
-            HD_L(hd_fpowers)(n, ep, alpha, 0, HD_L(hd_fipow)(ep, alpha), E);
+            HD_L(hd_fpowers)(0, n, ep, alpha, 0, HD_L(hd_ipow)(ep, alpha), E);
         }
     }
     if (direct) {
@@ -87,7 +86,7 @@ static inline void HD_L(hd_fk_implicit)(const HD_TYPE(ndiff) *s, const HD_L(hd_f
     }
     o->z[n] = keep ? z[n] : HD_SAT(z[n] + top);
     for (i = n; i-- > 1;)
-        o->z[i] = HD_SAT(z[i] + HD_SAT(K->tau * HD_SAT(o->z[i + 1] + HD_SAT(s->k[i] * E[i]))));
+        o->z[i] = HD_SAT(z[i] + HD_SAT(K->tau * HD_SAT(o->z[i + 1] + HD_SAT(K->k[i] * E[i]))));
     o->z[0] = HD_SAT(y - ep);
     o->depth = 0;
 }

@@ -1,6 +1,9 @@
 /*
  * Template (one per flavour, after hd_real.h and kernel_common_impl.h): what
  * the family's one-step kernels share. docs/methods.md, "Arbitrary order".
+ * The kernels of the Euler, implicit and semi-implicit schemes are also the
+ * steps of the seeds' E2D, implicit Euler and SIHD-2, their n = 1 members
+ * (seed_member_impl.h): each recursion is written once.
  */
 
 /* Full unrolling of the kernels' loops over the states: their bound is the
@@ -15,17 +18,16 @@
 #define HD_FUNROLL
 #endif
 
-/* ia = |x|^(alpha-1): hd_ipow of kernel_common_impl.h (the same expression,
- * the same function of hd_vpow.h), always inlined, so that the hot path's
- * copies keep the power inline instead of calling out of their loop. */
-HD_ALWAYS_INLINE HD_T HD_L(hd_fipow)(HD_T x, HD_T alpha)
-{
-    return HD_VPOW1(HD_FABS(x), alpha);
-}
-
-/* The constants of one period tau that a kernel reads (the state's cache on
- * the fast path; clamped copies on the saturating redo). */
+/* What a kernel reads besides the estimates: the differentiator's own
+ * constants and those of one period tau (the family's state and its cache
+ * on the fast path, clamped copies on the saturating redo: family_impl.h,
+ * hd_fk_of; the seeds' two-state state at n = 1: seed_member_impl.h). */
 typedef struct HD_L(hd_fk) {
+    HD_T alpha;     /* exponent                                 */
+    int levant;     /* alpha == n/(n+1): p_n = 0                */
+    int flags;      /* sihd: E_q gates state q-1                */
+    const HD_T *k;  /* gains k_0 ... k_n                        */
+    const HD_T *c;  /* sihd: weights c_0 ... c_n                */
     HD_T tau;
     const HD_T *tp; /* tau^j            */
     const HD_T *tf; /* tau^j / j!       */
@@ -44,17 +46,37 @@ typedef struct HD_L(hd_fnext) {
 
 /*
  * All the powers |e|^(p_i) sign(e), p_i = (i+1) alpha - i, i = 0 ... n, from
- * the one power ia = |e|^(alpha-1):  ea_0 = e ia, ea_i = ea_{i-1} ia. Each
+ * the one power ia = |e|^(alpha-1) (hd_ipow, kernel_common_impl.h; the speed
+ * rule of the core: docs/methods.md, Notation):  ea_0 = e ia,
+ * ea_i = ea_{i-1} ia. The negative exponent leaves only multiplications
+ * after the power (no division on the recursion's critical path); each
  * intermediate is |e|^(p_i) <= max(|e|, 1): no overflow. At e = 0 every
- * value is 0 (sign 0); at alpha = 1 every value is e; at alpha = n/(n+1)
- * (levant) ea_n = sign(e) exactly. At n = 1 these are the seeds' xa, xb
- * (kernel_common_impl.h, hd_powers_of), bit for bit.
+ * value is 0 (sign 0; ia = +inf there); at alpha = 1 every value is e; at
+ * alpha = n/(n+1) (levant) ea_n = sign(e) exactly. For finite e != 0 every
+ * value is finite (|e| >= the smallest subnormal and alpha - 1 >= -1/2 give
+ * ia < 2^538). The seeds' xa = ea_0, xb = ea_1 (n = 1, levant at
+ * alpha = 0.5).
+ * vec = 1 (the seeds' group loop over channels, group_impl.h: a constant at
+ * every call) computes every candidate and bit-selects (HD_SEL), so that the
+ * loop over the lanes vectorises; vec = 0 branches on the same conditions
+ * (predictable: alpha is fixed and e = 0 is rare), which keeps the selects
+ * off the recursion's critical path. Both give the same values.
  */
-HD_ALWAYS_INLINE void HD_L(hd_fpowers)(unsigned n, HD_T e, HD_T alpha, int levant, HD_T ia,
-                                    HD_T *ea)
+HD_ALWAYS_INLINE void HD_L(hd_fpowers)(int vec, unsigned n, HD_T e, HD_T alpha, int levant,
+                                       HD_T ia, HD_T *ea)
 {
     unsigned i;
-    if (alpha == HD_C(1.0)) {
+    if (vec) {
+        const int one = alpha == HD_C(1.0), zero = e == 0;
+        const HD_T sg = HD_SEL(e > 0, HD_C(1.0), HD_SEL(e < 0, HD_C(-1.0), HD_C(0.0)));
+        HD_T p = e * ia;
+        HD_FUNROLL
+        for (i = 0; i <= n; ++i) {
+            const HD_T v = i == n ? HD_SEL(levant, sg, p) : p;
+            ea[i] = HD_SEL(one, e, HD_SEL(zero, HD_C(0.0), v));
+            p = p * ia;
+        }
+    } else if (alpha == HD_C(1.0)) {
         HD_FUNROLL
         for (i = 0; i <= n; ++i)
             ea[i] = e;

@@ -13,8 +13,11 @@
  * Inside projector i+1 the correction is exactly c_i e / tau^i (no power);
  * outside it is tau k_i |e|^(p_i) sign(e). Inside every projector the scheme
  * is z+ = Phi (z + e (c_i / tau^i)_i), with poles at sqrt(theta) for the
- * weights of hd_sihd_weights. At n = 1 with flags and theta = 0 (c = 1, 1)
- * it is the seeds' SIHD-2 (projector_impl.h) operation for operation.
+ * weights of hd_sihd_weights. At n = 1 with flags and the weights
+ * c_0 = c_1 = 1 - theta it is the seeds' SIHD-2 ([S] eq. 12-13, 15) at any
+ * theta, and it is how SIHD-2 steps (projector_impl.h, seed_member_impl.h);
+ * the default weights are c = (1 - theta, (1 - sqrt(theta))^2), the same
+ * at theta = 0 only.
  * [S] L. Michel, Y. Aoustin, J.-P. Barbot et al., semi-implicit homogeneous
  * discretized differentiators on a cable-driven parallel robot (CRAFT).
  * [M] Mechanics & Industry 25 (2024), SIHD-2 on CRAFT.
@@ -22,59 +25,69 @@
  * differentiator, arXiv:2408.00497 (2024).
  */
 
-/* The bounds b_q (q = 1 ... n+1) for the period tau: the seeds'
- * hd_sd_bounds_of at every order (e = 0 is inside exactly when the form
- * with the power says so; b_q = 0 or +inf where the test does not depend
- * on |e|). */
-static inline void HD_L(hd_fsihd_bounds)(const HD_TYPE(ndiff) *s, const HD_T *tk,
-                                         const HD_T *tp, HD_T *bq)
+/* One bound b_q = (l_q / c_{q-1})^(1/(q(1-a))) of inside_q (q = 1, 2, ...;
+ * the seeds' SIHD-2 has q = 1, 2, weights 1 - theta): e = 0 is inside
+ * exactly when the form with the power says so (l_q |e|^(-q(1-a)) = +inf
+ * > c for a < 1 and l_q > 0); b_q = 0 (never) or +inf (always) where the
+ * test does not depend on |e|; a non-positive weight is always inside. */
+static inline HD_T HD_L(hd_sihd_bound)(HD_T l, HD_T c, HD_T alpha, unsigned q)
 {
-    const HD_T tiny = HD_TMIN * HD_TEPS;
-    const HD_T alpha = s->p.alpha;
-    unsigned q;
-    for (q = 0; q <= s->p.order; ++q) {
-        const HD_T l = tk[q] * tp[q]; /* l_{q+1} = (tau k_q) tau^q */
-        const HD_T om = s->c[q];
-        if (!(om > 0)) {
-            bq[q] = (HD_T)HUGE_VAL; /* a non-positive weight: always inside */
-        } else if (alpha == HD_C(1.0) || !(l > 0)) {
-            bq[q] = om < l ? (HD_T)HUGE_VAL : HD_C(0.0);
-        } else {
-            const HD_T ex = HD_C(1.0) / ((HD_T)(q + 1) * (HD_C(1.0) - alpha));
-            const HD_T v = HD_POW(l / om, ex);
-            bq[q] = v > tiny ? v : tiny;
-        }
+    const HD_T tiny = HD_TMIN * HD_TEPS; /* smallest subnormal, exact */
+    if (!(c > 0))
+        return (HD_T)HUGE_VAL;
+    if (alpha == HD_C(1.0) || !(l > 0))
+        return c < l ? (HD_T)HUGE_VAL : HD_C(0.0);
+    {
+        /* 1/(q(1-a)) with 1-a exact in (0, 1/2] */
+        const HD_T ex = HD_C(1.0) / ((HD_T)q * (HD_C(1.0) - alpha));
+        const HD_T v = HD_POW(l / c, ex);
+        return v > tiny ? v : tiny; /* not NaN: l > 0, c > 0 */
     }
 }
 
-/* n = s->p.order and z = s->z (or the block loop's copy of it); always
- * inlined so that the block loop's copies with a constant n unroll. */
-HD_ALWAYS_INLINE void HD_L(hd_fk_sihd)(unsigned n, const HD_TYPE(ndiff) *s, const HD_T *z,
+/* The bounds b_q (q = 1 ... n+1) of a family state for the period tau. */
+static inline void HD_L(hd_fsihd_bounds)(const HD_TYPE(ndiff) *s, const HD_T *tk,
+                                         const HD_T *tp, HD_T *bq)
+{
+    unsigned q;
+    for (q = 0; q <= s->p.order; ++q) /* l_{q+1} = (tau k_q) tau^q */
+        bq[q] = HD_L(hd_sihd_bound)(tk[q] * tp[q], s->c[q], s->p.alpha, q + 1);
+}
+
+/* n: the order (a constant in the hot path's copies, family_impl.h, and 1
+ * for SIHD-2); z: the estimates; pre_ia: NULL or hd_ipow(e, alpha) computed
+ * beforehand (the seeds' group loop). vec = 0 (one channel) computes the
+ * power only when some projector is left; vec = 1 (the seeds' group loop,
+ * vectorised over channels) always, and selects on the bits (hd_fpowers):
+ * the same values. Always inlined so that the loops unroll. */
+HD_ALWAYS_INLINE void HD_L(hd_fk_sihd)(int vec, unsigned n, const HD_T *z,
                                        const HD_L(hd_fk) *K, HD_T y, int sat,
-                                       HD_L(hd_fnext) *o)
+                                       const HD_T *pre_ia, HD_L(hd_fnext) *o)
 {
     const HD_T e = HD_SAT(y - z[0]), ae = HD_FABS(e);
     HD_T dz[HD_MAX_STATES], ea[HD_MAX_STATES], nb[HD_MAX_STATES];
     unsigned i, depth = 0, q;
-    int in[HD_MAX_STATES];
+    int in[HD_MAX_STATES] = {0}, all = 1; /* (initialised: GCC cannot see q <= n) */
     HD_FUNROLL
-    for (q = 0; q <= n; ++q)
+    for (q = 0; q <= n; ++q) {
         in[q] = ae < K->bq[q];
-    while (depth <= n && in[depth])
-        ++depth;
+        all &= in[q];
+        depth += (unsigned)all; /* e inside projectors 1 ... depth */
+    }
     /* inside projector i+1: c_i e / tau^i (c_0 e for i = 0) */
-    dz[0] = s->c[0] * e;
+    dz[0] = K->c[0] * e;
     HD_FUNROLL
     for (i = 1; i <= n; ++i)
         dz[i] = HD_SAT(e * K->ci[i]);
-    if (depth <= n) { /* some projector is left: the power is needed */
-        HD_L(hd_fpowers)(n, e, s->p.alpha, s->levant, HD_L(hd_fipow)(e, s->p.alpha), ea);
+    if (vec || depth <= n) { /* some projector is left: the power is needed */
+        HD_L(hd_fpowers)(vec, n, e, K->alpha, K->levant,
+                         pre_ia ? *pre_ia : HD_L(hd_ipow)(e, K->alpha), ea);
         HD_FUNROLL
         for (i = 0; i <= n; ++i) {
-            if (!in[i])
-                dz[i] = HD_SAT(K->tk[i] * ea[i]); /* outside: tau k_i |e|^p_i sign e */
-            if (s->p.flags && i > depth)
-                dz[i] = 0; /* E_{i+1} = 0: a projector below i+1 is left */
+            /* outside: tau k_i |e|^p_i sign e */
+            dz[i] = HD_SEL(in[i], dz[i], HD_SAT(K->tk[i] * ea[i]));
+            if (K->flags) /* E_{i+1} = 0: a projector below i+1 is left */
+                dz[i] = HD_SEL(i > depth, HD_C(0.0), dz[i]);
         }
     }
     /* from the top down; backward Taylor coefficients (-1)^(j-1) tau^(j-1)/j! */

@@ -8,25 +8,29 @@
  * written as z_i + tau (S_i + k_i ea_i), S_i = z_{i+1} + sum_{j>=2}
  * tau^(j-1)/j! z_{i+j} (Euler: S_i = z_{i+1}); the top state as
  * z_n + (tau k_n) ea_n. At n = 1 both are the seeds' E2D ([P] eq. 3, [M]
- * eq. 17; explicit_impl.h) operation for operation.
+ * eq. 17), and Euler at n = 1 is how the seeds' E2D steps
+ * (explicit_impl.h).
  * [L03] A. Levant, Int. J. Control 76 (2003). [LL14] M. Livne, A. Levant,
  * "Proper discretization of homogeneous differentiators", Automatica 50
  * (2014).
  */
-/* n = s->p.order and z = s->z (or the block loop's copy of it); always
- * inlined so that the block loop's copies with a constant n unroll. */
-HD_ALWAYS_INLINE void HD_L(hd_fk_taylor)(int taylor, unsigned n, const HD_TYPE(ndiff) *s,
-                                         const HD_T *z, const HD_L(hd_fk) *K, HD_T y,
-                                         int sat, HD_L(hd_fnext) *o)
+/* n: the order (a constant in the hot path's copies, family_impl.h, and 1
+ * for the seeds' E2D, explicit_impl.h); z: the estimates; pre_ia: NULL or
+ * hd_ipow(e, alpha) computed beforehand (the seeds' group loop); vec: see
+ * hd_fpowers. Always inlined so that the loops unroll. */
+HD_ALWAYS_INLINE void HD_L(hd_fk_taylor)(int vec, int taylor, unsigned n, const HD_T *z,
+                                         const HD_L(hd_fk) *K, HD_T y, int sat,
+                                         const HD_T *pre_ia, HD_L(hd_fnext) *o)
 {
     const HD_T e = HD_SAT(y - z[0]);
     HD_T ea[HD_MAX_STATES];
     unsigned i;
-    HD_L(hd_fpowers)(n, e, s->p.alpha, s->levant, HD_L(hd_fipow)(e, s->p.alpha), ea);
+    HD_L(hd_fpowers)(vec, n, e, K->alpha, K->levant,
+                     pre_ia ? *pre_ia : HD_L(hd_ipow)(e, K->alpha), ea);
     HD_FUNROLL
     for (i = 0; i < n; ++i) {
         const HD_T S = taylor ? HD_L(hd_fsum)(sat, z + i, K->tt, n - i) : z[i + 1];
-        o->z[i] = HD_SAT(z[i] + HD_SAT(K->tau * HD_SAT(S + HD_SAT(s->k[i] * ea[i]))));
+        o->z[i] = HD_SAT(z[i] + HD_SAT(K->tau * HD_SAT(S + HD_SAT(K->k[i] * ea[i]))));
     }
     o->z[n] = HD_SAT(z[n] + HD_SAT(K->tk[n] * ea[n]));
     o->depth = 0;

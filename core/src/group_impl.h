@@ -9,6 +9,10 @@
  */
 #include "hd_select.h"
 #include "kernel_common_impl.h"
+#include "family_kernel_common_impl.h" /* E2D, SIHD-2: the family's kernels at n = 1 */
+#include "family_taylor_impl.h"
+#include "family_sihd_impl.h"
+#include "seed_member_impl.h"
 #include "explicit_impl.h"
 #include "projector_impl.h"
 

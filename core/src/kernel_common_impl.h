@@ -42,30 +42,19 @@ static inline HD_T HD_L(hd_sign)(HD_T x)
     return x > 0 ? HD_C(1.0) : (x < 0 ? HD_C(-1.0) : HD_C(0.0));
 }
 
-/*
- * All the powers of one error from a single pow-class call (docs/methods.md,
- * Notation; the speed rule of the core):
- *   ia = |x|^(alpha-1)  (hd_ipow: exp/log of hd_vpow.h; exactly 1 at alpha = 1)
- *   xa = |x|^alpha sign(x)      = x ia
- *   xb = |x|^(2alpha-1) sign(x) = x ia^2      (exactly sign(x) at alpha = 0.5)
- * The negative exponent leaves only multiplications after the pow (no
- * division on the recursion's critical path); each result is a few roundings
- * from the exact value. At x = 0: xa = xb = 0 (sign(0) = 0) and ia = +inf
- * (|0|^(alpha-1); 1 at alpha = 1, as |0|^0 = 1). For finite x != 0, ia, xa
- * and xb are finite: |x| >= the smallest subnormal and alpha - 1 >= -1/2 give
- * ia < 2^538.
- */
 /* (1-theta) k2 / k1 of a projector state (not saturated: the fast path). */
 static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
 {
     return (s->k2 * (HD_C(1.0) - s->p.theta)) / s->k1;
 }
 
-/* ia = |x|^(alpha-1) alone (the one power of hd_powers), by hd_vpow1
- * (hd_vpow.h: exp/log of our own in double, libm's powf in float); the
- * group loop (group_impl.h) computes the same function lane by lane,
- * vectorised, and hands it to the step (pre_ia of the lanes). */
-static inline HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
+/* ia = |x|^(alpha-1), the one power of a step (hd_fpowers,
+ * family_kernel_common_impl.h, builds every |x|^(p_i) sign(x) from it), by
+ * hd_vpow1 (hd_vpow.h: exp/log of our own in double, libm's powf in float);
+ * the group loop (group_impl.h) computes the same function lane by lane,
+ * vectorised, and hands it to the step (pre_ia of the lanes). Always
+ * inlined, so that the block loops keep the power inline. */
+HD_ALWAYS_INLINE HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
 {
     return HD_VPOW1(HD_FABS(x), alpha);
 }
@@ -89,37 +78,6 @@ static inline HD_T HD_L(hd_bitsel)(int c, HD_T a, HD_T b)
 /* The select of a kernel: a branch or cmov in the one-channel step, the bit
  * select in the group loop (vec, a constant at every call). */
 #define HD_SEL(c, a, b) (vec ? HD_L(hd_bitsel)((c), (a), (b)) : ((c) ? (a) : (b)))
-
-/* xa and xb from x and ia = hd_ipow(x, alpha) (see above). The group loop
- * (vec = 1) computes every candidate and bit-selects; the one-channel step
- * (vec = 0) branches on the same conditions (predictable there: alpha is
- * fixed and x = 0 is rare), which keeps the selects off the recursion's
- * critical path. Both give the same values. */
-static inline void HD_L(hd_powers_of)(int vec, HD_T x, HD_T alpha, HD_T ia, HD_T *xa,
-                                      HD_T *xb)
-{
-    const int one = alpha == HD_C(1.0), zero = x == 0, half = alpha == HD_C(0.5);
-    if (vec) {
-        const HD_T pa = x * ia, pb = pa * ia;
-        const HD_T sg = HD_SEL(x > 0, HD_C(1.0), HD_SEL(x < 0, HD_C(-1.0), HD_C(0.0)));
-        *xa = HD_SEL(one, x, HD_SEL(zero, HD_C(0.0), pa));
-        *xb = HD_SEL(one, x, HD_SEL(zero, HD_C(0.0), HD_SEL(half, sg, pb)));
-    } else if (one) {
-        *xa = *xb = x;
-    } else if (zero) {
-        *xa = *xb = 0;
-    } else {
-        *xa = x * ia;
-        *xb = half ? HD_L(hd_sign)(x) : *xa * ia;
-    }
-}
-
-/* All three from x (the implicit scheme's e+). */
-static inline void HD_L(hd_powers)(HD_T x, HD_T alpha, HD_T *ia, HD_T *xa, HD_T *xb)
-{
-    *ia = HD_L(hd_ipow)(x, alpha);
-    HD_L(hd_powers_of)(0, x, alpha, *ia, xa, xb);
-}
 
 /* Positive root s of s^2 + p s - c = 0 (p >= 0, c > 0), written without the
  * cancellation of (-p + sqrt(p^2 + 4c)) / 2: s = 2c / (p + sqrt(p^2 + 4c)).
@@ -229,7 +187,8 @@ static inline HD_T HD_L(hd_root_n)(HD_T B, const HD_T *c, unsigned m, HD_T alpha
     return r;
 }
 
-/* The seeds' two-term form: r + c1 r^alpha + c2 r^(2alpha-1) = B. */
+/* The two-term form r + c1 r^alpha + c2 r^(2alpha-1) = B (SIDES with
+ * c2 = 0; implicit Euler calls hd_root_n through the family's kernel). */
 static inline HD_T HD_L(hd_root)(HD_T B, HD_T c1, HD_T c2, HD_T alpha, int *tiny)
 {
     const HD_T c[2] = {c1, c2};

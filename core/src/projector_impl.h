@@ -5,7 +5,7 @@
  * p = q(1-a), l_q = lambda_q (mu h)^q = k_q h^q,
  *     inside_q  <=>  (1-theta) |e|^p < l_q,
  *     N_q = (1-theta) |e|^p sign(e) / l_q  inside,  sign(e) outside.
- * With ia = |e|^(a-1) (one pow-class call, hd_powers): inside_q <=>
+ * With ia = |e|^(a-1) (one pow-class call, hd_ipow): inside_q <=>
  * (1-theta) < l_q ia^q, and inside the products with the gains simplify
  * exactly:
  *     h k1 |e|^a N_1          = (1-theta) e
@@ -15,8 +15,11 @@
  * does not need the power ((1-theta) e / h, (1-theta) k2 / k1) is computed
  * beside it, so only multiplications, compares and selects follow the pow.
  *
- * SIHD-2 inside SD and SD' needs no power at all: (1-theta) e and
- * (1-theta) e / h. Its two tests are therefore bounds on |e| (hd_sd_bounds):
+ * SIHD-2 is the family's semi-implicit scheme at n = 1 with flags and the
+ * weights c_0 = c_1 = 1 - theta (hd_fk_sihd, family_sihd_impl.h, through
+ * the view of seed_member_impl.h). Inside SD and SD' it needs no power at
+ * all: (1-theta) e and (1-theta) e / h. Its two tests are therefore bounds
+ * on |e| (hd_sihd_bound):
  *     inside_q  <=>  |e| < b_q = (l_q / (1-theta))^(1/(q(1-a)))   (a < 1),
  * computed once per period h, so that the one-channel step branches on
  * them and computes the power only outside (the recursion's critical path
@@ -24,35 +27,19 @@
  * with the power moved to the constant side; it can decide differently from
  * the form with ia only when |e| is within a few ulps of b_q (a measure-zero
  * set; every path of the core uses the bounds, so the paths agree bitwise).
- * The other projector methods need ia in every case (g21 |e|^a sign(e)
+ * SIDP, SIDMP and SIHD-1 are not family members (N_1 in the velocity, or
+ * no flag with theta): they need ia in every case (g21 |e|^a sign(e)
  * inside), so they keep the test on ia.
  */
 
-/* b_1, b_2 of SIHD-2 for the period h (see above), from (h, k1, k2, alpha,
- * 1-theta) only, so every path gets the same bounds. e = 0 is inside exactly
- * when the ia form says so (l_q ia^q = l_q * inf > 1-theta for a < 1 and
- * l_q > 0; at a = 1, ia = 1 and the test does not depend on e): b_q > 0 is
- * kept at least at the smallest positive number for it, and b_q = 0 (never)
- * or +inf (always) where the test does not depend on |e|. */
+/* b_1, b_2 of SIHD-2 for the period h (hd_sihd_bound with l_1 = h k1,
+ * l_2 = (h k2) h and the weight om = 1 - theta), from (h, k1, k2, alpha,
+ * 1-theta) only, so every path gets the same bounds. */
 static inline void HD_L(hd_sd_bounds_of)(HD_T h, HD_T k1, HD_T k2, HD_T om, HD_T alpha,
                                          HD_T *b1, HD_T *b2)
 {
-    const HD_T tiny = HD_TMIN * HD_TEPS; /* smallest subnormal, exact */
-    const HD_T l[2] = {h * k1, (h * k2) * h};
-    HD_T b[2];
-    int q;
-    for (q = 0; q < 2; ++q) {
-        if (alpha == HD_C(1.0) || !(l[q] > 0)) {
-            b[q] = om < l[q] ? (HD_T)HUGE_VAL : HD_C(0.0);
-        } else {
-            /* 1/(q(1-a)) with 1-a exact in (0, 1/2] */
-            const HD_T ex = HD_C(1.0) / ((HD_T)(q + 1) * (HD_C(1.0) - alpha));
-            const HD_T v = HD_POW(l[q] / om, ex);
-            b[q] = v > tiny ? v : tiny; /* not NaN: l_q > 0, om > 0 */
-        }
-    }
-    *b1 = b[0];
-    *b2 = b[1];
+    *b1 = HD_L(hd_sihd_bound)(h * k1, om, alpha, 1);
+    *b2 = HD_L(hd_sihd_bound)((h * k2) * h, om, alpha, 2);
 }
 
 /* The bounds of a state for the period h, kept with h (sd_h). */
@@ -70,15 +57,35 @@ static inline void HD_L(hd_sd_for)(HD_TYPE(diff) *s, hd_method method, HD_T h)
         HD_L(hd_sd_bounds)(s, h);
 }
 
+/* SIHD-2 on plain values: the family's semi-implicit kernel at n = 1 (see
+ * above); in1, in2: e inside SD, inside SD and SD'. */
+HD_ALWAYS_INLINE void HD_L(hd_lane_sihd2)(int vec, int sat, HD_T z1, HD_T z2, HD_T y, HD_T h,
+                                          HD_T k1, HD_T k2, HD_T om, HD_T alpha, HD_T b1,
+                                          HD_T b2, const HD_T *pre_ia, HD_T *nz1, HD_T *nz2,
+                                          int *in1, int *in2)
+{
+    const HD_T z[2] = {z1, z2};
+    HD_L(hd_seed) v;
+    HD_L(hd_fk) K;
+    HD_L(hd_fnext) o;
+    HD_L(hd_seed_fk)(&v, &K, sat, h, k1, k2, alpha);
+    HD_L(hd_seed_sihd2)(&v, &K, sat, h, om, b1, b2);
+    HD_L(hd_fk_sihd)(vec, 1, z, &K, y, sat, pre_ia, &o);
+    *nz1 = o.z[0];
+    *nz2 = o.z[1];
+    *in1 = o.depth >= 1;
+    *in2 = o.depth >= 2;
+}
+
 /*
  * One projector step on plain values: the one-channel step (vec = 0) and the
  * group loop over channels (vec = 1, hd_run_group: the compiler vectorises
  * it) run this same code, and the selects pick between computed values, so
- * both give the same bits. vec = 0 only adds SIHD-2's branch around the
- * power inside SD and SD'. method: one of the four (a constant at every
+ * both give the same bits. method: one of the four (a constant at every
  * call); pre_ia: NULL or hd_ipow(e, alpha) computed beforehand (required
  * with vec = 1); g21 = (1-theta) k2 / k1 (unused by SIHD-2); b1, b2: the
- * bounds of SIHD-2 for this h (unused by the others).
+ * bounds of SIHD-2 for this h (unused by the others). in2_out: for SIHD-2
+ * inside SD and SD', else inside SD'.
  */
 HD_ALWAYS_INLINE void HD_L(hd_lane_projector)(hd_method method, int vec, int sat, HD_T z1,
                                               HD_T z2, HD_T y, HD_T h, HD_T k1, HD_T k2,
@@ -88,41 +95,24 @@ HD_ALWAYS_INLINE void HD_L(hd_lane_projector)(hd_method method, int vec, int sat
 {
     const HD_T e = HD_SAT(y - z1), hk1 = HD_SAT(h * k1), hk2 = HD_SAT(h * k2);
     const HD_T a1 = om * e; /* h k1 |e|^a N_1 inside SD: (1-theta) e (|om| <= 1) */
-    HD_T ia, ea, eb, o1, o2, dz1, dz2;
+    const HD_T l2 = HD_SAT(hk2 * h);
+    HD_T ia, ea[2], o1, o2, g, dz1, dz2;
     int in1, in2;
     if (method == HD_METHOD_SIHD2) {
-        /* h k2 |e|^(2a-1) N_2 inside SD': (1-theta) e / h, as e times
-         * (1-theta)/h, which does not depend on the state: the division is
-         * off the recursion's critical path (a few ulps from (om e) / h) */
-        const HD_T a2 = HD_SAT(e * HD_SAT(om / h));
-        const HD_T ae = HD_FABS(e);
-        in1 = ae < b1;
-        in2 = ae < b2;
-        if (!vec && in1 && in2) {
-            dz1 = a1;
-            dz2 = a2;
-        } else {
-            ia = pre_ia ? *pre_ia : HD_L(hd_ipow)(e, alpha);
-            HD_L(hd_powers_of)(vec, e, alpha, ia, &ea, &eb);
-            o1 = HD_SAT(hk1 * ea); /* outside SD:  h k1 |e|^a sign(e)       */
-            o2 = HD_SAT(hk2 * eb); /* outside SD': h k2 |e|^(2a-1) sign(e)  */
-            dz1 = HD_SEL(in1, a1, o1);
-            dz2 = HD_SEL(in1, HD_SEL(in2, a2, o2), HD_C(0.0)); /* times the flag E */
-        }
-    } else {
-        const HD_T l2 = HD_SAT(hk2 * h);
-        HD_T g;
-        ia = pre_ia ? *pre_ia : HD_L(hd_ipow)(e, alpha);
-        HD_L(hd_powers_of)(vec, e, alpha, ia, &ea, &eb);
-        in1 = om < HD_SAT(hk1 * ia);
-        in2 = om < HD_SAT(HD_SAT(l2 * ia) * ia);
-        o1 = HD_SAT(hk1 * ea);
-        o2 = HD_SAT(hk2 * eb);
-        g = HD_SAT(g21 * ea); /* h k2 |e|^(2a-1) N_1 inside SD */
-        dz1 = HD_SEL(in1, a1, o1);
-        /* SIHD-1: times the flag E = inside_1 */
-        dz2 = HD_SEL(in1, g, method == HD_METHOD_SIHD1 ? HD_C(0.0) : o2);
+        HD_L(hd_lane_sihd2)(vec, sat, z1, z2, y, h, k1, k2, om, alpha, b1, b2, pre_ia, nz1, nz2,
+                            in1_out, in2_out);
+        return;
     }
+    ia = pre_ia ? *pre_ia : HD_L(hd_ipow)(e, alpha);
+    HD_L(hd_fpowers)(vec, 1, e, alpha, alpha == HD_C(0.5), ia, ea);
+    in1 = om < HD_SAT(hk1 * ia);
+    in2 = om < HD_SAT(HD_SAT(l2 * ia) * ia);
+    o1 = HD_SAT(hk1 * ea[0]);
+    o2 = HD_SAT(hk2 * ea[1]);
+    g = HD_SAT(g21 * ea[0]); /* h k2 |e|^(2a-1) N_1 inside SD */
+    dz1 = HD_SEL(in1, a1, o1);
+    /* SIHD-1: times the flag E = inside_1 */
+    dz2 = HD_SEL(in1, g, method == HD_METHOD_SIHD1 ? HD_C(0.0) : o2);
     /* z2+ = z2 + dz2,  z1+ = z1 + h z2+ + dz1 */
     *nz2 = HD_SAT(z2 + dz2);
     *nz1 = HD_SAT(z1 + HD_SAT(HD_SAT(h * *nz2) + dz1));

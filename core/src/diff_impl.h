@@ -135,8 +135,11 @@ HD_ALWAYS_INLINE void HD_L(hd_kernel)(hd_method method, const HD_TYPE(diff) *s, 
     case HD_METHOD_SIDP:
     case HD_METHOD_SIDMP:
     case HD_METHOD_SIHD1:
-    case HD_METHOD_SIHD2:
         if (HD_ANY_PROJECTOR) HD_L(hd_k_projector)(method, s, y, h, sat, o); else *o = unreached;
+        break;
+    case HD_METHOD_SIHD2:
+        if (HD_HAS_METHOD(HD_METHOD_SIHD2)) HD_L(hd_k_sihd2)(s, y, h, sat, o);
+        else *o = unreached;
         break;
     case HD_METHOD_BD:
     default: HD_L(hd_k_bd)(s, y, h, sat, o); break;

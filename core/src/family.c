@@ -5,6 +5,9 @@
 #include "homodiff/homodiff.h"
 #include "family.h"
 
+/* the hot path's copies keep the power inline (kernel_common_impl.h, hd_ipow) */
+#define HD_IPOW_ALWAYS_INLINE 1
+
 #define HD_REAL 64
 #include "hd_real.h"
 #include "family_impl.h"

@@ -69,10 +69,19 @@ HD_ALWAYS_INLINE void HD_L(hd_fk_sihd)(int vec, unsigned n, const HD_T *z,
     unsigned i, depth = 0, q;
     int in[HD_MAX_STATES] = {0}, all = 1; /* (initialised: GCC cannot see q <= n) */
     HD_FUNROLL
-    for (q = 0; q <= n; ++q) {
+    for (q = 0; q <= n; ++q)
         in[q] = ae < K->bq[q];
-        all &= in[q];
-        depth += (unsigned)all; /* e inside projectors 1 ... depth */
+    /* e inside projectors 1 ... depth: counted without a branch for the
+     * lanes (vec), with an early exit in one channel */
+    if (vec) {
+        HD_FUNROLL
+        for (q = 0; q <= n; ++q) {
+            all &= in[q];
+            depth += (unsigned)all;
+        }
+    } else {
+        while (depth <= n && in[depth])
+            ++depth;
     }
     /* inside projector i+1: c_i e / tau^i (c_0 e for i = 0) */
     dz[0] = K->c[0] * e;

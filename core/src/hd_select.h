@@ -23,7 +23,7 @@
 
 #define HD_HAS_METHOD(m) ((((unsigned)(HD_METHODS)) >> (unsigned)(m)) & 1u)
 #define HD_HAS_SCHEME(s) ((((unsigned)(HD_SCHEMES)) >> (unsigned)(s)) & 1u)
-/* sidp, sidmp, sihd1, sihd2 share the projector kernel */
-#define HD_ANY_PROJECTOR (((unsigned)(HD_METHODS) & 0x1E0u) != 0)
+/* sidp, sidmp, sihd1 share the projector kernel (sihd2 has its own) */
+#define HD_ANY_PROJECTOR (((unsigned)(HD_METHODS) & 0x0E0u) != 0)
 
 #endif /* HD_SELECT_H */

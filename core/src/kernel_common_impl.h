@@ -52,9 +52,18 @@ static inline HD_T HD_L(hd_g21)(const HD_TYPE(diff) *s)
  * family_kernel_common_impl.h, builds every |x|^(p_i) sign(x) from it), by
  * hd_vpow1 (hd_vpow.h: exp/log of our own in double, libm's powf in float);
  * the group loop (group_impl.h) computes the same function lane by lane,
- * vectorised, and hands it to the step (pre_ia of the lanes). Always
- * inlined, so that the block loops keep the power inline. */
-HD_ALWAYS_INLINE HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
+ * vectorised, and hands it to the step (pre_ia of the lanes). The family's
+ * translation unit (family.c: HD_IPOW_ALWAYS_INLINE) inlines it always, so
+ * that its hot path's copies keep the power in their loop; the seeds' leaves
+ * the choice to the compiler, whose budget for their one large dispatch
+ * function then goes to the methods' steps (measured faster). The same
+ * operations either way. */
+#ifdef HD_IPOW_ALWAYS_INLINE
+HD_ALWAYS_INLINE
+#else
+static inline
+#endif
+HD_T HD_L(hd_ipow)(HD_T x, HD_T alpha)
 {
     return HD_VPOW1(HD_FABS(x), alpha);
 }
@@ -124,7 +133,13 @@ static inline HD_T HD_L(hd_quad_root)(HD_T p, HD_T c, int sat)
  * number, where r itself is not representable to relative precision: the
  * callers then use the limit r -> 0 of the equation.
  */
-static inline HD_T HD_L(hd_root_n)(HD_T B, const HD_T *c, unsigned m, HD_T alpha, int *tiny)
+/* Out of line: a call per solve is nothing beside its powers, and inlined
+ * it would crowd the callers' steps out of their block loops (the
+ * compiler's growth limits of the seeds' dispatch, diff_impl.h). */
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((noinline, unused))
+#endif
+static HD_T HD_L(hd_root_n)(HD_T B, const HD_T *c, unsigned m, HD_T alpha, int *tiny)
 {
     const HD_T tol = HD_C(4.0) * HD_TEPS;
     const HD_T noise = HD_C(8.0) * HD_TEPS * B; /* rounding of g near the root */

@@ -120,15 +120,24 @@ HD_ALWAYS_INLINE void HD_L(hd_lane_projector)(hd_method method, int vec, int sat
     *in2_out = in2;
 }
 
-/* The step of one state (s read only: the caller has made its bounds those
- * of h, hd_sd_for). */
-static inline void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
+/* SIHD-2's step of one state (s read only: the caller has made its bounds
+ * those of h, hd_sd_for). Apart from the other projector methods' step so
+ * that each stays small enough for the compiler to inline into the block
+ * loops. */
+HD_ALWAYS_INLINE void HD_L(hd_k_sihd2)(const HD_TYPE(diff) *s, HD_T y, HD_T h, int sat,
+                                    HD_L(hd_next) *o)
+{
+    HD_L(hd_lane_sihd2)(0, sat, s->z1, s->z2, y, h, s->k1, s->k2, HD_C(1.0) - s->p.theta,
+                        s->p.alpha, s->sd_b1, s->sd_b2, 0, &o->z1, &o->z2, &o->in1, &o->in2);
+    o->eps = s->eps;
+}
+
+/* The step of one state of SIDP, SIDMP or SIHD-1 (s read only). */
+HD_ALWAYS_INLINE void HD_L(hd_k_projector)(hd_method method, const HD_TYPE(diff) *s, HD_T y,
                                         HD_T h, int sat, HD_L(hd_next) *o)
 {
     const HD_T om = HD_C(1.0) - s->p.theta; /* 1 - theta, in (0, 1] */
-    HD_T g21 = 0;
-    if (method != HD_METHOD_SIHD2)
-        g21 = sat ? HD_SAT(HD_SAT(s->k2 * om) / s->k1) : HD_L(hd_g21)(s);
+    const HD_T g21 = sat ? HD_SAT(HD_SAT(s->k2 * om) / s->k1) : HD_L(hd_g21)(s);
     HD_L(hd_lane_projector)(method, 0, sat, s->z1, s->z2, y, h, s->k1, s->k2, om, s->p.alpha,
                             g21, s->sd_b1, s->sd_b2, 0, &o->z1, &o->z2,
                             &o->in1, &o->in2);

@@ -34,7 +34,10 @@ DOMAIN = "an order or a range of orders, not a figure"
 
 # (figure as typed, reason), in the order of the notes.
 HAND_TYPED = [
-    ("1–5", DOMAIN), ("1.5", TARGET), ("0.9", SETTING), ("1–7", DOMAIN),
+    ("1–5", DOMAIN), ("1.5", TARGET),
+    # the family's misses re-measured alone (23 Dec, the same AMD machine)
+    ("23", SEPARATE), ("1.29–1.33", SEPARATE), ("1.38–1.43", SEPARATE), ("1.55–1.68", SEPARATE),
+    ("0.9", SETTING), ("1–7", DOMAIN),
     # hot path before / after (micro-benchmarks of 15 Dec, the Intel machine)
     ("15", SEPARATE), ("1.52", SEPARATE), ("1.80", SEPARATE), ("1.55–1.70", SEPARATE),
     ("2–4", DOMAIN), ("1.61–1.93", SEPARATE), ("2–5", DOMAIN), ("1.19", SEPARATE),
